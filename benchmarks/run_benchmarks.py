@@ -27,13 +27,15 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
 CASES = {
-    # name: (law, sampling frequency [Hz], integrator, config file)
+    # name: (law, sampling frequency [Hz], integrator, config file[, overrides])
     "dtc-fast": ("dtc", 25000.0, "fast", "config.ini"),
     "vhz-fast": ("vhz_closed", 2000.0, "fast", "config.ini"),
     "dtc-rk45": ("dtc", 25000.0, "rk45", "config.ini"),
     "vhz-rk45": ("vhz_closed", 2000.0, "rk45", "config.ini"),
     # the four-legged WTIV (issue 14): 4 legs, 72 machines
     "dtc-fast-4legs": ("dtc", 25000.0, "fast", "examples/four_leg_wtiv.ini"),
+    # the hull's radiation memory (issue 11): the default case through the Cummins equation
+    "dtc-fast-cummins": ("dtc", 25000.0, "fast", "config.ini", {"hull.hydrodynamics": "cummins"}),
 }
 
 
@@ -75,9 +77,9 @@ def run_case(name: str, duration: float) -> dict:
     from salacia import triton
     from salacia.triton import Simulation
 
-    law, f_s, integrator, config = CASES[name]
+    law, f_s, integrator, config, *extra = CASES[name]
     cfg = load_config(ROOT / config, {"control.law": law, "control.samplingFrequency": str(f_s),
-                                      "simulation.integrator": integrator})
+                                      "simulation.integrator": integrator, **(extra[0] if extra else {})})
     profile = _Profile(triton)
     t0 = time.perf_counter()
     model = build_model(cfg, bem_cache_dir=str(ROOT / cfg.hull.bem_cache_dir))

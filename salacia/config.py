@@ -135,8 +135,8 @@ class SeaConfig:
     """[sea]: regular oblique Airy wave (thesis Table 5.1) or irregular sea (docs/sea-states.md).
 
     ``model = jonswap | spectrum`` draw ``nComponents`` Airy waves from a spectrum
-    (`salacia.sea.IrregularSea.from_config`); they are not yet coupled to the hull, so
-    the config checks refuse them for a run (`HULL_COUPLED_SEA_MODELS`).
+    (`salacia.sea.IrregularSea.from_config`); the hull sees them through the Cummins
+    equation (``[hull] hydrodynamics = cummins``), the legs through their Morison loads.
     """
 
     water_density: float = param(1025.0, "kg/m^3", "ρ_w", lo=0.0, lo_open=True)
@@ -146,9 +146,9 @@ class SeaConfig:
     wave_phase: float = param(0.0, "deg", "α_h", lo=-360.0, hi=360.0)
     wave_direction: float = param(30.0, "deg", "ψ_h, from the x axis towards y (irregular seas: the mean direction)", lo=-360.0, hi=360.0)
     gravity: float = param(9.81, "m/s^2", "g", lo=0.0, lo_open=True)
-    model: str = param("regular", "-", "sea state: one regular wave (waveHeight, wavePeriod; the thesis), jonswap (DNV-RP-C205 §3.5.5) or spectrum (S(ω) from spectrumFile); irregular seas are not yet coupled to the hull (issue 11 item 2)", choices=("regular", "jonswap", "spectrum"))
+    model: str = param("regular", "-", "sea state: one regular wave (waveHeight, wavePeriod; the thesis), jonswap (DNV-RP-C205 §3.5.5) or spectrum (S(ω) from spectrumFile); irregular seas need [hull] hydrodynamics = cummins", choices=("regular", "jonswap", "spectrum"))
     significant_wave_height: float = param(2.5, "m", "Hs = 4√m0 (jonswap)", lo=0.0)
-    peak_period: float = param(8.0, "s", "Tp = 2π/ω_p (jonswap; not yet checked against the BEM frequencies)", lo=0.0, lo_open=True)
+    peak_period: float = param(8.0, "s", "Tp = 2π/ω_p (jonswap; ω_p must lie in [omegaMin, omegaMax])", lo=0.0, lo_open=True)
     peak_enhancement: float = param(0.0, "-", "JONSWAP γ in [1, 10], or 0: DNV-RP-C205 §3.5.5.5 rule from Tp/√Hs (jonswap)", lo=0.0, hi=10.0)
     spectrum_file: str = param("", "-", "CSV of ω [rad/s], S [m² s/rad], two columns, one header line allowed; relative to the working directory, then the repository root (spectrum)")
     omega_min: float = param(0.2, "rad/s", "lowest component frequency (jonswap, spectrum)", lo=0.0, lo_open=True)
@@ -170,6 +170,12 @@ class HullConfig:
     mooring_period: float = param(25.0, "s", "T_moor (eq. 5.3)", lo=0.0, lo_open=True)
     panel_size: float = param(1.0, "m", "BEM panel size (convergence study: docs/hull-bem.md)", lo=0.05, hi=10.0)
     bem_cache_dir: str = param(".cache/bem", "-", "folder of cached BEM results (netCDF), outside git")
+    hydrodynamics: str = param("frequency", "-", "hull radiation: frequency (thesis: added mass and damping at the wave frequency; regular waves only) or cummins (A∞ plus the radiation memory of the BEM damping over radiationOmegaMax as state-space states; any sea; salacia/radiation.py, docs/hull-bem.md)", choices=("frequency", "cummins"))
+    radiation_omega_min: float = param(0.1, "rad/s", "lowest BEM frequency of the Cummins grid (B is taken linear to 0 below; finite depth: Capytaine's Green function fails below K d ~ 0.03, 0.05 rad/s at 40 m); also the lowest wave component of an irregular sea", lo=0.01, hi=1.0)
+    radiation_omega_step: float = param(0.05, "rad/s", "BEM frequency step of the Cummins grid (radiationOmegaMin..radiationOmegaMax; the memory is resolved up to π/step s)", lo=0.005, hi=0.5)
+    radiation_omega_max: float = param(2.0, "rad/s", "highest BEM frequency of the Cummins grid (above it B is continued as ω⁻³ and the hull feels no wave excitation; docs/hull-bem.md: 1 m panels are unreliable above ~2.4 rad/s); must exceed the JONSWAP peak", lo=0.5, hi=8.0)
+    radiation_max_order: int = param(10, "-", "largest state-space order per coupled pair of the radiation fit (R² >= 0.995 on K(t) and B(ω) required, salacia.hull.RADIATION_R2_MIN)", lo=2, hi=20)
+    hydrostatics: str = param("linear", "-", "heave, roll and pitch restoring: linear (thesis, K_h at the initial draught) or wetted_box (buoyancy and metacentric restoring of the instantaneous wetted box: the buoyancy falls to zero as the keel leaves the water)", choices=("linear", "wetted_box"))
 
 
 @dataclass(frozen=True)
@@ -575,10 +581,9 @@ def _vessel_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
     return p
 
 
-# Sea models the hull equation of motion is coupled to.  The irregular seas exist in
-# salacia.sea but the hull still sees the regular-wave excitation until the Cummins
-# radiation issue (issue 11 item 2) lands; it adds "jonswap" and "spectrum" here.
-HULL_COUPLED_SEA_MODELS = ("regular",)
+# Sea models each hull radiation model can be coupled to: the frequency-domain constants
+# hold for one steady regular wave only; the Cummins equation for any sea.
+HULL_COUPLED_SEA_MODELS = {"frequency": ("regular",), "cummins": ("regular", "jonswap", "spectrum")}
 
 _SEA_ENERGY_CAPTURE = 0.99  # warn when [omegaMin, omegaMax] holds less of m0 than this
 
@@ -589,11 +594,13 @@ def _sea_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
     Errors: peakEnhancement in (0, 1); omegaMin >= omegaMax; for ``model = spectrum`` a
     missing or malformed spectrumFile (`salacia.sea.read_spectrum_file`: two numeric
     columns, ω strictly increasing, S >= 0 finite, >= 2 rows; the message names the file
-    and line) or one without energy in [omegaMin, omegaMax]; a model the hull is not yet
-    coupled to.  Warnings (`salacia.sea.SeaDiscretisationWarning`): the record repeats
-    within the duration (2π/Δω < duration, Δω = (omegaMax − omegaMin)/nComponents), or
-    the band holds < 99 % of the spectrum's m0.  Tp is not checked against the BEM
-    frequencies (there are none for irregular seas yet).
+    and line) or one without energy in [omegaMin, omegaMax]; an irregular sea without
+    ``[hull] hydrodynamics = cummins``; omegaMin below the hull's BEM grid
+    (radiationOmegaMin); a JONSWAP ω_p outside the band or the grid.  Components above
+    radiationOmegaMax excite the legs but not the hull (`salacia.hull.ExcitationTable`).  Warnings
+    (`salacia.sea.SeaDiscretisationWarning`): the record repeats within the duration
+    (2π/Δω < duration, Δω = (omegaMax − omegaMin)/nComponents), or the band holds < 99 %
+    of the spectrum's m0.
     """
     p = []
     sea = cfg.sea
@@ -650,11 +657,22 @@ def _sea_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
         warnings.warn(f"[sea] omegaMin-omegaMax = {sea.omega_min}-{sea.omega_max} rad/s holds "
                       f"{100.0 * captured:.1f} % of the spectrum's m0 (Hs {100.0 * (math.sqrt(captured) - 1.0):+.1f} %); "
                       f"widen the band", sea_model.SeaDiscretisationWarning)
-    if sea.model not in HULL_COUPLED_SEA_MODELS:
+    if sea.model not in HULL_COUPLED_SEA_MODELS[cfg.hull.hydrodynamics]:
         p.append(("sea", "model", sea.model,
-                  f"sea.model = {sea.model} is not yet coupled to the hull (issue 11 item 2): the hull "
-                  f"would still see the regular-wave excitation. Use model = regular for a run; "
-                  f"salacia.sea.IrregularSea builds the irregular sea on its own (docs/sea-states.md)"))
+                  f"an irregular sea needs [hull] hydrodynamics = cummins (now {cfg.hull.hydrodynamics}: added mass "
+                  f"and damping at one frequency hold for one regular wave only)"))
+    hc = cfg.hull
+    if sea.omega_min < hc.radiation_omega_min:
+        p.append(("sea", "omegaMin", sea.omega_min,
+                  f"below the hull's BEM grid: allowed [[hull] radiationOmegaMin = {hc.radiation_omega_min} "
+                  f"rad/s, omegaMax)"))
+    if sea.model == "jonswap":
+        omega_p = 2.0 * math.pi / sea.peak_period
+        lo, hi = max(sea.omega_min, hc.radiation_omega_min), min(sea.omega_max, hc.radiation_omega_max)
+        if not (lo < omega_p < hi):
+            p.append(("sea", "peakPeriod", sea.peak_period,
+                      f"ω_p = 2π/Tp = {omega_p:.3f} rad/s outside the sea's band and the hull's BEM grid "
+                      f"({lo:g}-{hi:g} rad/s): allowed {2.0 * math.pi / hi:.3f}-{2.0 * math.pi / lo:.3f} s"))
     return p
 
 

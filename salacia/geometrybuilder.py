@@ -151,6 +151,9 @@ class Model(LegInstance):
             f"  hull BEM at T = {2 * math.pi / h.omega:.2f} s: A33 = {h.added_mass[2, 2]:.4g} kg, "
             f"B33 = {h.radiation_damping[2, 2]:.4g} N s/m, K33 = {h.hydrostatic_stiffness[2, 2]:.4g} N/m, "
             f"|f3| = {abs(h.f_hat[2]):.4g} N/m",
+            *([f"  hull radiation (Cummins): A33(inf) = {h.added_mass_inf[2, 2]:.4g} kg, "
+               f"{h.radiation.n_states} memory states over {len(h.radiation.pairs)} coupled pairs"]
+              if h.hydrodynamics == "cummins" else []),
             f"  jack house: {self.n_pinions} pinions (k_mesh {jp.k_mesh:.3g} N/m, k_gear {jp.k_gear:.3g} N m/rad, "
             f"n_g {jp.n_gear:g}), guides k = {gp.k_guide:.3g} N/m per chord and direction "
             f"(design beta {gp.design_beta:g})",

@@ -69,9 +69,13 @@ __all__ = [
     "box_hydrostatic_stiffness",
     "box_hydrodynamics",
     "box_frequency_sweep",
+    "box_added_mass_infinity",
     "thesis_excitation",
     "haskind_damping",
     "HullModel",
+    "ExcitationTable",
+    "wetted_box_restoring",
+    "WATERPLANE_TAPER_DRAUGHT",
     "build_hull_model",
     "hull_excitation_kernel",
     "hull_excitation_at",
@@ -79,6 +83,9 @@ __all__ = [
     "hanging_leg_restoring",
     "HullMotionCheck",
     "hull_time_domain_check",
+    "hull_alone_rhs",
+    "radiation_grid",
+    "excitation_headings",
     "frequency_domain_response",
 ]
 
@@ -88,6 +95,13 @@ DOF_NAMES = ("Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw")
 CACHE_FORMAT = 1          # bump when the cached content or its meaning changes
 PRONY_SEED = 0            # capytaine.tools.prony_decomposition.RNG seed (design §4)
 DEFAULT_PANEL_SIZE = 1.0  # m; docs/hull-bem.md: within 1 % of 0.5 m panels
+#: the lid sits where its own irregular frequencies start at this x the highest frequency
+#: solved: Capytaine's lowest position puts the first one right at it (docs/hull-bem.md:
+#: A33 -> 0 and B33 < 0 at 2.0 rad/s with the lid for 2.0 rad/s; clean with 1.5x)
+LID_FREQUENCY_MARGIN = 1.5
+#: R² of every radiation pair's K(t) and B(ω) (the issue asks >= 0.99; 0.995 brings the
+#: regular-wave RAO through the memory within 1.5 % of the frequency domain, 0.99 3.7 %)
+RADIATION_R2_MIN = 0.995
 _BEM_VARIABLES = ("added_mass", "radiation_damping", "hydrostatic_stiffness",
                   "excitation_force", "Froude_Krylov_force", "diffraction_force")
 
@@ -467,7 +481,8 @@ def box_hydrodynamics(length, width, draught, water_depth, omega, heading_deg, r
         Box height [m], only for the default ``cog_z``.
     lid : "auto", bool
         Lid for irregular frequencies: "auto" adds one at Capytaine's
-        ``lowest_lid_position`` when max(omega) > 0.8 x the first irregular frequency.
+        ``lowest_lid_position`` for `LID_FREQUENCY_MARGIN` x max(omega) when max(omega)
+        > 0.8 x the first irregular frequency.
     cache_dir : path, optional
         Folder of cached results (netCDF); None: no cache.
 
@@ -503,7 +518,7 @@ def box_hydrodynamics(length, width, draught, water_depth, omega, heading_deg, r
     body = _box_body(length, width, draught, panel, cog_z)
     omega_irr = body.first_irregular_frequency_estimate(g=g)
     use_lid = (omegas.max() > 0.8 * omega_irr) if lid == "auto" else bool(lid)
-    lid_z = float(body.mesh.lowest_lid_position(omegas.max(), g=g)) if use_lid else None
+    lid_z = float(body.mesh.lowest_lid_position(LID_FREQUENCY_MARGIN * omegas.max(), g=g)) if use_lid else None
     if lid_z is not None:
         body = _box_body(length, width, draught, panel, cog_z, lid_z)
 
@@ -537,6 +552,66 @@ def box_hydrodynamics(length, width, draught, water_depth, omega, heading_deg, r
     if np.ndim(heading_deg) == 0:
         ds = ds.isel(wave_direction=0)
     return ds
+
+
+def box_added_mass_infinity(length, width, draught, water_depth, rho=1025.0, g=9.81, panel_size=None,
+                            cog_z=None, *, height=None, cache_dir=None):
+    """Infinite-frequency added mass A_inf (6, 6) [kg, kg m, kg m^2] of the box (Cummins 1962).
+
+    Capytaine 3 solves the radiation problems at ``omega = inf`` (the free-surface
+    condition phi = 0), in finite depth too; no lid is needed there (no irregular
+    frequencies at omega = inf).  Same body, rotation centre and cache folder as
+    `box_hydrodynamics`; cached as a small JSON file with its inputs and a checksum.
+    """
+    import capytaine as cpt
+
+    for name, value, unit in (("length", length, "m"), ("width", width, "m"), ("draught", draught, "m")):
+        _check_positive(name, value, unit)
+    panel = DEFAULT_PANEL_SIZE if panel_size is None else float(panel_size)
+    if cog_z is None:
+        cog_z = 0.5 * (draught if height is None else height)
+    resolution = box_resolution(length, width, draught, panel)
+    inputs = _cache_inputs(length, width, draught, water_depth, [math.inf], [], rho, g, resolution, cog_z, None)
+    inputs["problem"] = "radiation at omega = inf"
+    key = hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
+    path = None if cache_dir is None else Path(cache_dir) / f"box_ainf_{key[:24]}.json"
+    if path is not None and path.is_file():
+        try:
+            stored = json.loads(path.read_text())
+            values = np.array(stored["added_mass_inf"], dtype=float)
+            ok = (stored.get("key") == key and values.shape == (6, 6) and np.all(np.isfinite(values))
+                  and stored.get("sha256") == hashlib.sha256(values.tobytes()).hexdigest())
+        except (OSError, ValueError, KeyError, TypeError):
+            ok = False
+        if ok:
+            return values
+        LOG.warning("A_inf cache file %s rejected; recomputing", path)
+    body = _box_body(length, width, draught, panel, cog_z)
+    t0 = time.perf_counter()
+    problems = [cpt.RadiationProblem(body=body, omega=np.inf, radiating_dof=dof, water_depth=water_depth,
+                                     rho=rho, g=g) for dof in body.dofs]
+    cpt_log = logging.getLogger("capytaine")
+    level = cpt_log.level
+    cpt_log.setLevel(logging.ERROR)  # its "deep finite water depth" advice: omega = inf is always "deep"
+    _seed_capytaine_rng()  # the finite-depth Green function's Prony fit draws random numbers
+    try:
+        ds = cpt.assemble_dataset(cpt.BEMSolver().solve_all(problems, progress_bar=False))
+    finally:
+        cpt_log.setLevel(level)
+    dofs = list(DOF_NAMES)
+    values = np.ascontiguousarray(ds["added_mass"].sel(influenced_dof=dofs, radiating_dof=dofs)
+                                  .squeeze().transpose("influenced_dof", "radiating_dof").values, dtype=float)
+    LOG.info("Capytaine A_inf: %d panels in %.1f s", body.mesh.nb_faces, time.perf_counter() - t0)
+    if not np.all(np.isfinite(values)):
+        raise ValueError("Capytaine returned a non-finite infinite-frequency added mass")
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
+        with os.fdopen(fd, "w") as f:
+            json.dump({"inputs": inputs, "key": key, "added_mass_inf": values.tolist(),
+                       "sha256": hashlib.sha256(values.tobytes()).hexdigest()}, f)
+        os.replace(tmp, path)
+    return values
 
 
 def box_frequency_sweep(length, width, draught, water_depth, omegas, heading_deg, rho=1025.0, g=9.81,
@@ -594,29 +669,40 @@ def haskind_damping(excitation, wave_direction, omega, water_depth, rho=1025.0, 
 def hull_excitation_kernel(t, f_re, f_im, amplitude, omega, alpha, ramp_time):
     """Wave excitation f_h(t) [N, N m], shape (n_t, 6), for times ``t`` (n_t,) [s].
 
-    f_h(t) = r(t) Re(f_hat A e^{i(w t + alpha)}) = r A (f_re cos(w t + alpha) - f_im sin(w t + alpha)),
-    ``f_re``/``f_im`` (6,) real and imaginary parts of f_hat [N/m], A = H/2 [m],
-    r(t) = (1 - cos(pi t / T_r))/2 for t < T_r, else 1 (optional ramp, 0 = off).
+    f_h(t) = r(t) sum_n Re(f_hat_n a_n e^{i(w_n t + alpha_n)})
+           = r sum_n a_n (f_re_n cos(w_n t + alpha_n) - f_im_n sin(w_n t + alpha_n)),
+    one regular wave (``f_re``/``f_im`` (6,), scalars ``amplitude`` a = H/2 [m], ``omega``,
+    ``alpha``) or n wave components (``f_re``/``f_im`` (n, 6) [N/m], ``amplitude``,
+    ``omega`` [rad/s], ``alpha`` [rad] (n,)); r(t) = (1 - cos(pi t / T_r))/2 for t < T_r,
+    else 1 (optional ramp, 0 = off).
     """
-    phase = omega * t + alpha
+    t = np.asarray(t, dtype=float).reshape(-1)
+    f_re, f_im = np.atleast_2d(f_re), np.atleast_2d(f_im)
+    a, w, al = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (amplitude, omega, alpha))
+    phase = np.multiply.outer(t, w) + al
     tc = np.maximum(t, 0.0)
     ramp = np.where(tc < ramp_time, 0.5 * (1.0 - np.cos(math.pi * tc / max(ramp_time, 1e-300))), 1.0)
-    c = (amplitude * ramp * np.cos(phase)).reshape(-1, 1)
-    s = (amplitude * ramp * np.sin(phase)).reshape(-1, 1)
-    return c * f_re.reshape(1, -1) - s * f_im.reshape(1, -1)
+    c = (a * ramp[:, None]) * np.cos(phase)
+    s = (a * ramp[:, None]) * np.sin(phase)
+    return c @ f_re - s @ f_im
 
 
 @_jitable
 def hull_excitation_at(t, f_re, f_im, amplitude, omega, alpha, ramp_time):
-    """`hull_excitation_kernel` at one time ``t`` [s] (float): array (6,) [N, N m].
+    """`hull_excitation_kernel` at one time ``t`` [s] (float) for n components
+    (``f_re``/``f_im`` (n, 6), ``amplitude``/``omega``/``alpha`` (n,)): array (6,) [N, N m].
 
-    The right-hand side's form (`salacia.plant.mechanics_rhs` calls it, compiled)."""
+    The right-hand side's form (`salacia.plant.mechanics_rhs` calls it, compiled); one
+    regular wave is n = 1."""
     ramp = 1.0
     tc = max(t, 0.0)  # as the vectorised kernel: no excitation before t = 0 only with a ramp
     if tc < ramp_time:
         ramp = 0.5 * (1.0 - math.cos(math.pi * tc / ramp_time))
-    phase = omega * t + alpha
-    return amplitude * ramp * (f_re * math.cos(phase) - f_im * math.sin(phase))
+    f = np.zeros(6)
+    for n in range(amplitude.shape[0]):
+        phase = omega[n] * t + alpha[n]
+        f += amplitude[n] * ramp * (f_re[n] * math.cos(phase) - f_im[n] * math.sin(phase))
+    return f
 
 
 @_jitable
@@ -638,14 +724,70 @@ def _readonly(a, dtype=float):
 
 
 @dataclass(frozen=True, eq=False)
+class ExcitationTable:
+    """BEM wave excitation on a frequency x heading grid, for the components of an
+    irregular sea (Salacia's +i w t convention, module docstring).
+
+    ``omega`` (n_w,) [rad/s], ``heading`` (n_h,) [rad] increasing, ``f_hat`` (n_w, n_h, 6)
+    complex [N/m, N m/m] per metre of wave amplitude.
+    """
+
+    omega: np.ndarray
+    heading: np.ndarray
+    f_hat: np.ndarray
+
+    def at(self, omega, heading) -> np.ndarray:
+        """f_hat (n, 6) at component frequencies ``omega`` (n,) [rad/s] and directions
+        ``heading`` (n,) [rad]: linear in omega, then in heading, on the real and imaginary
+        parts; zero above the grid (waves shorter than the BEM resolves, docs/hull-bem.md:
+        < 15 m at the default 2 rad/s, which hardly move a 60 m barge).  Raises ValueError
+        below the grid or outside its headings (the config checks keep runs inside)."""
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        psi = np.atleast_1d(np.asarray(heading, dtype=float))
+        lo, hi = self.omega[0], self.omega[-1]
+        if np.any(w < lo - 1e-12):
+            raise ValueError(f"wave components from {w.min():.4g} rad/s below the hull's BEM grid "
+                             f"{lo:.4g}-{hi:.4g} rad/s ([hull] radiationOmegaMin)")
+        tol = 1e-9
+        if np.any(psi < self.heading[0] - tol) or np.any(psi > self.heading[-1] + tol):
+            raise ValueError(f"wave directions {np.degrees(psi.min()):.3f}-{np.degrees(psi.max()):.3f} deg outside "
+                             f"the hull's BEM headings {np.degrees(self.heading[0]):.3f}-"
+                             f"{np.degrees(self.heading[-1]):.3f} deg")
+        by_omega = np.empty((w.size, self.heading.size, 6), dtype=complex)
+        for j in range(self.heading.size):
+            for i in range(6):
+                by_omega[:, j, i] = (np.interp(w, self.omega, self.f_hat[:, j, i].real, right=0.0)
+                                     + 1j * np.interp(w, self.omega, self.f_hat[:, j, i].imag, right=0.0))
+        by_omega[w > hi + 1e-12] = 0.0
+        if self.heading.size == 1:
+            return by_omega[:, 0, :]
+        out = np.empty((w.size, 6), dtype=complex)
+        for n in range(w.size):
+            for i in range(6):
+                out[n, i] = (np.interp(psi[n], self.heading, by_omega[n, :, i].real)
+                             + 1j * np.interp(psi[n], self.heading, by_omega[n, :, i].imag))
+        return out
+
+
+@dataclass(frozen=True, eq=False)
 class HullModel:
     """Hull terms of the coupled equation of motion (thesis 3.12, 5.1-5.3; design §4).
 
-    (M_s + M_h) a + C_h v + (K_h + K_moor) q = f_h(t) + f_interface,
-    q = small displacements (Surge, Sway, Heave [m], Roll, Pitch, Yaw [rad]) of the
-    hull node from its equilibrium at ``rotation_centre``.  Static forces cancel at
-    q = 0: ``buoyancy_static`` + ``gravity`` = +m_leg g (heave), which the hanging
-    leg's weight balances through the jacking interface.
+    ``hydrodynamics = "frequency"`` (the thesis)::
+
+        (M_s + M_h) a + C_h v + (K_h + K_moor) q = f_h(t) + f_interface,
+
+    with M_h, C_h at the wave frequency; ``"cummins"`` (Cummins 1962)::
+
+        (M_s + A_inf) a + mu(t) + (K_h + K_moor) q = f_h(t) + f_interface,
+        mu = int_0^t K(t - tau) v(tau) dtau,
+
+    the memory by the state-space ``radiation`` (`salacia.radiation`), valid for any
+    motion (start from rest, touchdown transients, irregular seas).  q = small
+    displacements (Surge, Sway, Heave [m], Roll, Pitch, Yaw [rad]) of the hull node from
+    its equilibrium at ``rotation_centre``.  Static forces cancel at q = 0:
+    ``buoyancy_static`` + ``gravity`` = +m_leg g (heave), which the hanging legs' weight
+    balances through the jacking interface.
 
     Attributes
     ----------
@@ -663,6 +805,15 @@ class HullModel:
     bem : the `box_hydrodynamics` dataset the coefficients came from
     leg_restoring : (6, 6) roll/pitch restoring of the legs' weight where it really acts
         (`hanging_leg_restoring`; zero: the thesis, every displaced mass at the centroid)
+    hydrodynamics : "frequency" or "cummins"
+    added_mass_inf : (6, 6) A_inf (cummins), consistent with the sweep's A(omega), B(omega)
+        (`salacia.radiation.consistent_added_mass_inf`)
+    added_mass_inf_bem : (6, 6) Capytaine's omega = inf solve (`box_added_mass_infinity`)
+    radiation : `salacia.radiation.RadiationRealisation` of K(t) (cummins)
+    sweep : the `box_hydrodynamics` dataset over the Cummins frequency grid (cummins)
+    excitation_table : `ExcitationTable` of the sweep (cummins; irregular seas)
+    hydrostatics : "linear" (K_h) or "wetted_box" (`wetted_box_restoring`)
+    box : (length, width, height, cog_z) [m] of the barge (cog_z above the keel)
     """
 
     mass_matrix: np.ndarray
@@ -682,11 +833,25 @@ class HullModel:
     gravity: np.ndarray
     bem: xr.Dataset = field(repr=False)
     leg_restoring: np.ndarray = field(default_factory=lambda: _readonly(np.zeros((6, 6))))
+    hydrodynamics: str = "frequency"
+    added_mass_inf: np.ndarray | None = None
+    added_mass_inf_bem: np.ndarray | None = None
+    radiation: object | None = field(default=None, repr=False)
+    sweep: xr.Dataset | None = field(default=None, repr=False)
+    excitation_table: ExcitationTable | None = field(default=None, repr=False)
+    hydrostatics: str = "linear"
+    box: tuple = ()
 
     @property
     def total_mass(self):
-        """M_s + M_h (6, 6)."""
-        return self.mass_matrix + self.added_mass
+        """The inertia of the time-domain equation: M_s + M_h(omega) (frequency) or
+        M_s + A_inf (cummins) (6, 6)."""
+        return self.mass_matrix + (self.added_mass_inf if self.hydrodynamics == "cummins" else self.added_mass)
+
+    @property
+    def time_domain_damping(self):
+        """C_h(omega) (frequency) or zero (cummins: the damping is the radiation memory) (6, 6)."""
+        return self.radiation_damping if self.hydrodynamics != "cummins" else np.zeros((6, 6))
 
     @property
     def total_stiffness(self):
@@ -694,12 +859,31 @@ class HullModel:
         ``[leg] geometricStiffness`` is on)."""
         return self.hydrostatic_stiffness + self.mooring_stiffness + self.leg_restoring
 
+    def excitation_components(self, sea):
+        """Excitation of every wave component for the compiled right-hand side:
+        ``(f_re, f_im)`` (n, 6) [N/m, N m/m] and ``(amplitude [m], omega [rad/s], phase [rad])``
+        (n,) each.  ``sea``: a `salacia.sea.SeaState` (one component, ``f_hat`` at its
+        frequency exactly) or an `salacia.sea.IrregularSea` (``excitation_table``
+        interpolated at its components; cummins only)."""
+        if isinstance(sea, SeaState):
+            f = self.f_hat.reshape(1, 6)
+            a, w, ph = [float(sea.wave_amplitude)], [float(self.omega)], [float(sea.wave_phase)]
+        else:
+            if self.excitation_table is None:
+                raise ValueError("an irregular sea needs the hull's excitation table ([hull] hydrodynamics = cummins)")
+            f = self.excitation_table.at(sea.omega, sea.direction)
+            a, w, ph = sea.amplitude, sea.omega, sea.phase
+        arr = lambda v: np.ascontiguousarray(v, dtype=float)  # noqa: E731
+        return arr(f.real), arr(f.imag), arr(a), arr(w), arr(ph)
+
     def kernel_arrays(self):
         """Plain arrays for the compiled right-hand side:
-        ``(m_inv, c_h, k_total, f_re, f_im, amplitude, omega, alpha, ramp_time)``."""
-        return (np.linalg.inv(self.total_mass), np.array(self.radiation_damping), np.array(self.total_stiffness),
-                self.f_hat.real.copy(), self.f_hat.imag.copy(), self.wave_amplitude, self.omega,
-                self.wave_phase, self.ramp_time)
+        ``(m_inv, c_h, k_total, f_re, f_im, amplitude, omega, alpha, ramp_time)``, the
+        excitation as one component (n = 1) of the model's regular wave."""
+        return (np.linalg.inv(self.total_mass), np.array(self.time_domain_damping), np.array(self.total_stiffness),
+                self.f_hat.real.reshape(1, 6).copy(), self.f_hat.imag.reshape(1, 6).copy(),
+                np.array([self.wave_amplitude]), np.array([self.omega]), np.array([self.wave_phase]),
+                self.ramp_time)
 
     def excitation_force(self, t):
         """f_h(t) [N, N m] for time(s) ``t`` [s]: shape (6,) for a float, t.shape + (6,) else."""
@@ -709,9 +893,48 @@ class HullModel:
         return f.reshape(tt.shape + (6,))
 
     def response_amplitude(self):
-        """Complex steady motion per metre of wave amplitude (6,) [m/m, rad/m], +i w t convention."""
-        return frequency_domain_response(self.omega, self.total_mass, self.radiation_damping,
+        """Complex steady motion per metre of wave amplitude (6,) [m/m, rad/m], +i w t
+        convention: the frequency-domain RAO with M_h, C_h at omega (either model)."""
+        return frequency_domain_response(self.omega, self.mass_matrix + self.added_mass, self.radiation_damping,
                                          self.total_stiffness, self.f_hat)
+
+
+#: draught below which the waterplane's roll/pitch term tapers to zero as the keel
+#: emerges (an edge of the bottom leaves the water at T < B/2 |phi|: 0.1 m at 10 mrad on 20 m)
+WATERPLANE_TAPER_DRAUGHT = 0.1
+
+
+@_jitable
+def wetted_box_restoring(q, box, draught, rho_g):
+    """Excess of the wetted box's hydrostatic load over the linear K_h q (6,) [N, N m].
+
+    ``q`` (6,) hull displacement, ``box`` (length, width, height, cog_z) [m], ``draught``
+    T [m] at q = 0, ``rho_g`` rho g [N/m^3].  Instantaneous draught
+    T' = clip(T - q_3, 0, height).  Heave: rho g L B (T' - T) (the buoyancy falls to zero
+    when the keel leaves the water, stays at the full box when the deck submerges) in
+    place of -rho g L B q_3; roll/pitch: -K(T') phi with the box's metacentric
+    K_44(T') = rho g (L B^3/12 s + L B T' (T'/2 - cog_z)), K_55 likewise with B L^3/12,
+    s = min(1, T'/`WATERPLANE_TAPER_DRAUGHT`), in place of -K(T) phi.  Zero while
+    0 < T - q_3 < height and T > taper draught, so that the linear model is unchanged there
+    in heave; roll/pitch keep the draught dependence of the metacentric height (e.g.
+    Faltinsen 1990 §2.5).
+    """
+    length, width, height, cog = box[0], box[1], box[2], box[3]
+    area = length * width
+    t_now = min(max(draught - q[2], 0.0), height)
+    f = np.zeros(6)
+    f[2] = rho_g * area * (t_now - draught + q[2])
+    s_now = min(1.0, t_now / WATERPLANE_TAPER_DRAUGHT)
+    s_ref = min(1.0, draught / WATERPLANE_TAPER_DRAUGHT)
+    vol_now = area * t_now * (0.5 * t_now - cog)
+    vol_ref = area * draught * (0.5 * draught - cog)
+    k44_now = rho_g * (length * width ** 3 / 12.0 * s_now + vol_now)
+    k44_ref = rho_g * (length * width ** 3 / 12.0 * s_ref + vol_ref)
+    k55_now = rho_g * (width * length ** 3 / 12.0 * s_now + vol_now)
+    k55_ref = rho_g * (width * length ** 3 / 12.0 * s_ref + vol_ref)
+    f[3] = -(k44_now - k44_ref) * q[3]
+    f[4] = -(k55_now - k55_ref) * q[4]
+    return f
 
 
 def hanging_leg_restoring(weight: float, z_centre: float, z_load: float) -> np.ndarray:
@@ -766,6 +989,9 @@ def build_hull_model(cfg, m_leg, cog_z=None, cache_dir=None):
                            math.degrees(sea.wave_direction), sea.water_density, sea.gravity,
                            hc.panel_size, cog, height=hc.height,
                            cache_dir=hc.bem_cache_dir if cache_dir is None else cache_dir)
+    cummins = {}
+    if hc.hydrodynamics == "cummins":
+        cummins = _cummins_terms(cfg, t, cog, cache_dir=hc.bem_cache_dir if cache_dir is None else cache_dir)
     zeros6 = np.zeros(6)
     buoy = zeros6.copy()
     buoy[2] = sea.water_density * sea.gravity * hc.length * hc.width * t
@@ -782,7 +1008,65 @@ def build_hull_model(cfg, m_leg, cog_z=None, cache_dir=None):
         ramp_time=cfg.simulation.excitation_ramp_time, draught=t,
         z_hull=z_h, rotation_centre=_readonly([0.0, 0.0, sea.water_depth - t + cog]),
         buoyancy_static=_readonly(buoy), gravity=_readonly(grav), bem=ds,
+        hydrodynamics=hc.hydrodynamics, hydrostatics=hc.hydrostatics,
+        box=(float(hc.length), float(hc.width), float(hc.height), float(cog)), **cummins,
     )
+
+
+def radiation_grid(omega_min: float, step: float, omega_max: float) -> np.ndarray:
+    """The Cummins BEM frequencies omega_min, omega_min + step, ..., <= omega_max [rad/s]."""
+    n = int(math.floor((omega_max - omega_min) / step + 1e-9))
+    return omega_min + step * np.arange(n + 1)
+
+
+def excitation_headings(cfg) -> np.ndarray:
+    """Wave headings [deg] of the excitation table: the mean direction of a long-crested
+    or regular sea; for cos-2s spreading a grid of <= 10 deg steps over its components."""
+    from .sea import IrregularSea
+
+    mean = float(cfg.sea.wave_direction)
+    if cfg.sea.model == "regular" or cfg.sea.spreading == "none":
+        return np.array([mean])
+    psi = np.degrees(IrregularSea.from_config(cfg).direction)
+    lo, hi = float(psi.min()), float(psi.max())
+    n = max(2, int(math.ceil((hi - lo) / 10.0)) + 1)
+    return np.linspace(lo, hi, n)
+
+
+def _cummins_terms(cfg, draught_m, cog, cache_dir):
+    """A_inf, the radiation realisation, the sweep and its excitation table (HullModel fields)."""
+    from .radiation import consistent_added_mass_inf, fit_radiation
+
+    sea, hc = cfg.sea, cfg.hull
+    grid = radiation_grid(hc.radiation_omega_min, hc.radiation_omega_step, hc.radiation_omega_max)
+    headings = excitation_headings(cfg)
+    sweep = box_hydrodynamics(hc.length, hc.width, draught_m, sea.water_depth, grid, headings, sea.water_density,
+                              sea.gravity, hc.panel_size, cog, height=hc.height, cache_dir=cache_dir)
+    a_inf_bem = box_added_mass_infinity(hc.length, hc.width, draught_m, sea.water_depth, sea.water_density,
+                                        sea.gravity, hc.panel_size, cog, height=hc.height, cache_dir=cache_dir)
+    a_w, b_w = sweep["added_mass"].values, sweep["radiation_damping"].values
+    # the inertia the memory model needs: A_inf consistent with A(w), B(w) (Ogilvie); the
+    # BEM's omega = inf solve scatters ~1 % (Prony fit of the finite-depth Green function)
+    a_inf = consistent_added_mass_inf(grid, a_w, b_w)
+    a_inf = 0.5 * (a_inf + a_inf.T)  # reciprocity; the BEM asymmetry is mesh error (as M_h, C_h)
+    try:
+        realisation = fit_radiation(grid, a_w, b_w, a_inf, max_order=hc.radiation_max_order,
+                                    r2_min=RADIATION_R2_MIN)
+    except ValueError as exc:  # bad input, not a crash: name the key that bounds the fit
+        from .config import ConfigError
+
+        raise ConfigError([("hull", "radiationMaxOrder", hc.radiation_max_order,
+                            f"the radiation fit failed: {exc}; raise radiationMaxOrder (<= 20) or "
+                            f"change the BEM grid (radiationOmegaMin/Step/Max, panelSize)")]) from None
+    table = ExcitationTable(omega=_readonly(grid), heading=_readonly(np.radians(headings)),
+                            f_hat=_readonly(thesis_excitation(sweep["excitation_force"].values), complex))
+    LOG.info("Cummins radiation: %d frequencies 0-%.2f rad/s, %d states\n%s", grid.size, grid[-1],
+             realisation.n_states, realisation.report())
+    d = np.sqrt(np.abs(np.diag(a_inf)))
+    LOG.info("A_inf: Capytaine's omega = inf solve differs from the Ogilvie-consistent value by at most "
+             "%.2f %% of sqrt(A_ii A_jj)", 100.0 * np.max(np.abs(a_inf_bem - a_inf) / np.outer(d, d)))
+    return dict(added_mass_inf=_readonly(a_inf), added_mass_inf_bem=_readonly(a_inf_bem), radiation=realisation,
+                sweep=sweep, excitation_table=table)
 
 
 # --------------------------------------------------------------------------- time-domain check
@@ -799,14 +1083,47 @@ class HullMotionCheck:
     wall_time_s: float
 
 
-def hull_time_domain_check(model: HullModel, n_periods=60, n_fit_periods=5, rtol=1e-9, atol=1e-12):
+def hull_alone_rhs(model: HullModel):
+    """The free-floating hull's first-order system without the legs: ``(rhs, n_states)``,
+    ``rhs(t, y, f)`` with y = (q, v, radiation states) and ``f`` (6,) the external load
+    [N, N m]; the frequency model (C_h(omega)) or Cummins (``radiation``), the restoring
+    of ``hydrostatics`` (`wetted_box_restoring`)."""
+    m_inv, c, k = np.linalg.inv(model.total_mass), np.array(model.time_domain_damping), np.array(model.total_stiffness)
+    rad = model.radiation if model.hydrodynamics == "cummins" else None
+    n_r = 0 if rad is None else rad.n_states
+    wetted = model.hydrostatics == "wetted_box"
+    box, rho_g = np.array(model.box, dtype=float), float(model.buoyancy_static[2] / (model.box[0] * model.box[1]
+                                                                                      * model.draught)) if wetted else 0.0
+
+    def rhs(t, y, f):
+        q, v = y[:6], y[6:12]
+        f = np.array(f, dtype=float)
+        dy = np.empty_like(y)
+        if n_r:
+            x = y[12:]
+            dy[12:] = rad.a @ x + rad.b @ v
+            f = f - rad.c @ x
+        if wetted:
+            f = f + wetted_box_restoring(q, box, model.draught, rho_g)
+        dy[:6] = v
+        dy[6:12] = hull_acceleration_kernel(q, v, f, m_inv, c, k)
+        return dy
+
+    return rhs, 12 + n_r
+
+
+def hull_time_domain_check(model: HullModel, n_periods=60, n_fit_periods=5, rtol=1e-9, atol=1e-12,
+                           ramp_time=None):
     """Integrate the free-floating hull alone (no leg) in the regular wave and compare
     its steady motion amplitudes with the frequency-domain response.
 
     SciPy RK45 from rest over ``n_periods`` wave periods; the amplitudes are the
     least-squares fit of ``a cos(w t) + b sin(w t) + c`` over the last
     ``n_fit_periods`` periods (the transient has decayed by then: the slowest mode,
-    roll, has a decay time ~50 s at the defaults).  The reference is
+    roll, has a decay time ~50 s at the defaults with the frequency model's constant
+    damping; the Cummins model damps the 25 s mooring modes only by the small B there,
+    so its check needs an excitation ramp ``ramp_time`` [s] long against 25 s, which
+    hardly excites them; default the model's).  The reference is
     |(-w^2 (M_s + M_h) + i w C_h + K_h + K_moor)^{-1} f_hat| H/2.
     """
     from scipy.integrate import solve_ivp
@@ -815,23 +1132,23 @@ def hull_time_domain_check(model: HullModel, n_periods=60, n_fit_periods=5, rtol
         raise ValueError(f"n_periods = {n_periods}, n_fit_periods = {n_fit_periods}: "
                          "allowed 1 <= n_fit_periods < n_periods")
     m_inv, c, k, f_re, f_im, amp, omega, alpha, ramp = model.kernel_arrays()
+    ramp = ramp if ramp_time is None else float(ramp_time)
+    rhs, n_states = hull_alone_rhs(model)
+    f_wave = lambda t: hull_excitation_at(t, f_re, f_im, amp, omega, alpha, ramp)  # noqa: E731
 
-    def rhs(t, y):
-        f = hull_excitation_at(t, f_re, f_im, amp, omega, alpha, ramp)
-        return np.concatenate((y[6:], hull_acceleration_kernel(y[:6], y[6:], f, m_inv, c, k)))
-
-    period = 2.0 * math.pi / omega
+    period = 2.0 * math.pi / omega[0]
     t_end = n_periods * period
     t_fit = np.linspace(t_end - n_fit_periods * period, t_end, 40 * n_fit_periods + 1)
     t0 = time.perf_counter()
-    sol = solve_ivp(rhs, (0.0, t_end), np.zeros(12), method="RK45", t_eval=t_fit, rtol=rtol, atol=atol)
+    sol = solve_ivp(lambda t, y: rhs(t, y, f_wave(t)), (0.0, t_end), np.zeros(n_states), method="RK45",
+                    t_eval=t_fit, rtol=rtol, atol=atol)
     wall = time.perf_counter() - t0
     if not sol.success:
         raise RuntimeError(f"hull time-domain integration failed: {sol.message}")
-    basis = np.column_stack([np.cos(omega * t_fit), np.sin(omega * t_fit), np.ones_like(t_fit)])
+    basis = np.column_stack([np.cos(omega[0] * t_fit), np.sin(omega[0] * t_fit), np.ones_like(t_fit)])
     coef, *_ = np.linalg.lstsq(basis, sol.y[:6].T, rcond=None)
     amp_td = np.hypot(coef[0], coef[1])
-    amp_fd = np.abs(model.response_amplitude()) * amp
+    amp_fd = np.abs(model.response_amplitude()) * amp[0]
     with np.errstate(invalid="ignore", divide="ignore"):
         rel = np.where(amp_fd > 0, np.abs(amp_td - amp_fd) / amp_fd, np.abs(amp_td))
     return HullMotionCheck(amplitude_time_domain=amp_td, amplitude_frequency_domain=amp_fd,

@@ -40,6 +40,7 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from salacia import hull as hull_model
 from salacia import leg, metrics
+from salacia import sea
 
 log = logging.getLogger(__name__)
 
@@ -270,8 +271,16 @@ def summary_table(runs: Sequence[Run]) -> str:
 
 
 def _flat_legs(summary: dict) -> dict:
-    """A summary with its ``legs`` list (several legs) as rows ``leg<k>.<key>``."""
-    flat = {k: v for k, v in summary.items() if k != "legs"}
+    """A summary with its ``legs`` list (several legs) as rows ``leg<k>.<key>`` and its
+    nested records (``sea``, ``trip``) as rows ``<record>.<key>``."""
+    flat = {}
+    for k, v in summary.items():
+        if k == "legs":
+            continue
+        if isinstance(v, dict):
+            flat.update({f"{k}.{key}": value for key, value in v.items()})
+        else:
+            flat[k] = v
     for k, entry in enumerate(summary.get("legs") or []):
         for key, value in entry.items():
             flat[f"leg{k}.{key}"] = value if not isinstance(value, list) else " ".join(f"{v:g}" for v in value)
@@ -787,6 +796,110 @@ def _flux_magnitude(values: np.ndarray) -> np.ndarray:
     return np.hypot(values[..., 0], values[..., 1])
 
 
+def _irregular_only(run: Run) -> str | None:
+    model = run.text("sea", "model", "regular")
+    return None if model != "regular" else "regular wave: one spectral line"
+
+
+def _record_after_ramp(run: Run, values: np.ndarray, t_end: float | None = None):
+    """The samples after the excitation ramp (and before ``t_end``) and their spacing [s];
+    the whole record when fewer than 16 samples are left."""
+    t = np.asarray(run.time, dtype=float)
+    ramp = float(run.text("simulation", "excitationRampTime", "0") or 0.0)
+    keep = (t >= ramp) & (t <= (t_end if t_end is not None else np.inf))
+    if keep.sum() < 16:
+        keep = np.ones(t.size, dtype=bool)
+    return np.asarray(values)[keep], float(np.median(np.diff(t))) if t.size > 1 else 1.0
+
+
+def _target_spectrum(run: Run, omega: np.ndarray):
+    """The configured S(w) [m^2 s/rad] of an irregular run (None if it cannot be rebuilt)."""
+    cfg = run.config
+    try:
+        model = cfg.get("sea", "model").strip()
+        if model == "jonswap":
+            hs, tp = cfg.getfloat("sea", "significantWaveHeight"), cfg.getfloat("sea", "peakPeriod")
+            gamma = cfg.getfloat("sea", "peakEnhancement")
+            return sea.jonswap(omega, hs, tp, None if gamma == 0.0 else gamma), f"JONSWAP Hs {hs:g} m, Tp {tp:g} s"
+        w, s = sea.read_spectrum_file(sea.resolve_spectrum_path(cfg.get("sea", "spectrumFile").strip()))
+        return np.interp(omega, w, s, left=0.0, right=0.0), "spectrum file"
+    except (configparser.Error, ValueError, OSError):
+        return None, None
+
+
+def _sea_spectrum(fig, runs):
+    """Realised spectrum of the hull centre's wave record against the target (issue 11)."""
+    ax = _axes(fig, 1)[0]
+    w_max = 0.0
+    for i, run in enumerate(runs):
+        eta, dt = _record_after_ramp(run, run.ds["wave_elevation"].values)
+        w, s_w = sea.realised_spectrum(eta, dt, nperseg=min(eta.size, 2048))
+        hs = 4.0 * float(np.std(eta))
+        ax.plot(w, s_w, color=f"C{i}", label=f"{run.label + ' ' if len(runs) > 1 else ''}realised, 4σ = {hs:.2f} m")
+        grid = np.linspace(0.01, 3.5, 700)
+        target, what = _target_spectrum(run, grid)
+        if target is not None:
+            ax.plot(grid, target, color=f"C{i}", linestyle="--", label=f"target ({what})")
+            w_max = max(w_max, float(grid[np.flatnonzero(target > 1e-3 * target.max())[-1]]))
+    ax.set_xlim(0.0, max(w_max, 2.0))
+    ax.set_xlabel("ω (rad/s)")
+    ax.set_ylabel("S(ω) (m² s/rad)")
+    ax.legend(loc="best")
+
+
+def _hull_spectra(fig, runs):
+    """Hull heave, roll and pitch response spectra while the hull floats free (from the
+    ramp to the first spudcan impact), or over the run after the ramp."""
+    from scipy.signal import welch
+
+    axes = _axes(fig, 3)
+    for k, (dof, unit) in enumerate((("Heave", "m"), ("Roll", "rad"), ("Pitch", "rad"))):
+        ax = axes[k]
+        for i, run in enumerate(runs):
+            j = HULL_DOFS.index(dof.lower())
+            first = run.summary.get("first_impact_time_s")
+            x, dt = _record_after_ramp(run, run.ds["hull_displacement"].values[:, j], first)
+            if x.size < 64:
+                x, dt = _record_after_ramp(run, run.ds["hull_displacement"].values[:, j])
+            f_hz, p_hz = welch(x, fs=1.0 / dt, window="hann", nperseg=min(x.size, 2048), detrend="linear")
+            span = "before the first impact" if first and x.size >= 64 else "whole run"
+            w, s_w = 2 * np.pi * f_hz, p_hz / (2 * np.pi)
+            ax.semilogy(w, s_w, color=f"C{i}", label=f"{run.label + ' ' if len(runs) > 1 else ''}{span}")
+            shown = s_w[(w > 0.0) & (w <= 2.5)]
+            if shown.size and shown.max() > 0.0:  # six decades below the peak: the wave band
+                ax.set_ylim(shown.max() * 1e-6, shown.max() * 3.0)
+        ax.set_xlim(0.0, 2.5)
+        ax.set_ylabel(f"S_{dof.lower()} ({unit}² s/rad)")
+        ax.legend(loc="best")
+    axes[-1].set_xlabel("ω (rad/s)")
+
+
+def _cummins_only(run: Run) -> str | None:
+    return None if run.has("radiation_kernel_bem") else "hull hydrodynamics is not cummins"
+
+
+def _radiation_fit(fig, runs):
+    """Retardation functions and damping: BEM (solid) and the state-space fit (dashed)."""
+    run = runs[0]
+    ax_k, ax_b = fig.subplots(2, 1, squeeze=True)  # time and frequency: no shared axis
+    ds = run.ds
+    names = [str(n) for n in ds["radiation_pair"].values]
+    r2 = ds["radiation_fit_r2"].values
+    for p, name in enumerate(names):
+        c = f"C{p % 10}"
+        ax_k.plot(ds["radiation_time"].values, ds["radiation_kernel_bem"].values[p], color=c, label=name)
+        ax_k.plot(ds["radiation_time"].values, ds["radiation_kernel_fit"].values[p], color=c, linestyle="--")
+        ax_b.plot(ds["radiation_frequency"].values, ds["radiation_damping_bem"].values[p], color=c,
+                  label=f"{name}: R² {r2[p, 0]:.4f}, {r2[p, 1]:.4f}")
+        ax_b.plot(ds["radiation_frequency"].values, ds["radiation_damping_fit"].values[p], color=c, linestyle="--")
+    ax_k.set_xlabel("t (s)")
+    ax_k.set_ylabel("K(t) / max|K| (-)")
+    ax_k.legend(loc="best", ncols=2, fontsize=7)
+    ax_b.set_xlabel("ω (rad/s)")
+    ax_b.set_ylabel("B(ω) / max|B| (-)")
+    ax_b.legend(loc="best", fontsize=7, title="solid BEM, dashed fit; R² of K(t), B(ω)", title_fontsize=7)
+
+
 FIGURES: tuple[FigureSpec, ...] = (
     *(FigureSpec(f"hull_{dof}", f"Hull {dof}", ("hull_displacement",), _hull_draw(k))
       for k, dof in enumerate(HULL_DOFS)),
@@ -826,6 +939,12 @@ FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("vessel_legs", "Every leg: pinion load, seabed reaction, penetration, hull heave",
                ("leg_load", "leg_seabed_force", "leg_penetration", "hull_height_at_leg"), _vessel_legs, 4,
                available=_several_legs),
+    FigureSpec("sea_spectrum", "Wave spectrum at the hull centre: realised and target", ("wave_elevation",),
+               _sea_spectrum, available=_irregular_only),
+    FigureSpec("hull_response_spectra", "Hull response spectra", ("hull_displacement",), _hull_spectra, 3,
+               available=_irregular_only),
+    FigureSpec("radiation_fit", "Hull radiation memory: BEM and state-space fit (Cummins)",
+               ("radiation_kernel_bem",), _radiation_fit, 2, per_run=True, height=6.0, available=_cummins_only),
     FigureSpec("mode_shapes", "First six mode shapes of the leg", ("mode_shape", "modal_frequency",
                                                                    "node_reference_position"),
                _mode_shapes, per_run=True, height=6.0),

@@ -30,9 +30,9 @@ import scipy.linalg as sla
 from salacia import hull, jacking, leg_hydro, machine, seabed, seabed_yield
 from salacia import jack_house_linear
 from salacia.config import Config
-from salacia.sea import SeaState
+from salacia.sea import IrregularSea, SeaState
 
-__all__ = ["STATE_BLOCKS", "StateLayout", "StateOffsets", "LegBasis", "leg_basis", "Plant", "HullArrays",
+__all__ = ["STATE_BLOCKS", "StateLayout", "state_layout", "StateOffsets", "LegBasis", "leg_basis", "Plant", "HullArrays",
            "LegArrays", "MachineArrays", "RunOptions", "build_plant", "modal_damping", "static_model_inputs",
            "mechanics_rhs", "full_rhs", "updated_histories", "initial_history", "observed_leg_state",
            "leg_interface_forces", "leg_interface_at", "spudcan_reaction", "spudcan_positions",
@@ -48,6 +48,7 @@ _gear_friction_nb = nb.njit(cache=True)(jacking.gear_friction_torque)
 _shaft_loss_nb = nb.njit(cache=True)(machine.shaft_loss_torque)
 _hull_excitation_nb = nb.njit(cache=True)(hull.hull_excitation_at)
 _hull_acceleration_nb = nb.njit(cache=True)(hull.hull_acceleration_kernel)
+_wetted_box_nb = nb.njit(cache=True)(hull.wetted_box_restoring)
 _seabed_nb = nb.njit(cache=True)(seabed.seabed_reaction)
 _history_nb = nb.njit(cache=True)(seabed.update_history)
 _yield_nb = nb.njit(cache=True)(seabed_yield.yield_surface_reaction)
@@ -74,8 +75,8 @@ class RunOptions:
 #: the state's blocks in order; the first two and the hull's are the vessel's, every other
 #: block is the concatenation of one part per leg instance (legs in `Model.legs` order)
 STATE_BLOCKS = ("hull_q", "leg_x", "hull_v", "leg_v", "pinion_angle", "pinion_speed", "rotor_angle",
-                "rotor_speed", "flux_s_ab", "flux_r_ab")
-_HULL_BLOCKS = ("hull_q", "hull_v")
+                "rotor_speed", "hull_radiation", "flux_s_ab", "flux_r_ab")
+_HULL_BLOCKS = ("hull_q", "hull_v", "hull_radiation")
 
 StateOffsets = namedtuple("StateOffsets", STATE_BLOCKS + ("n_mech", "n"))
 StateOffsets.__doc__ = """Start of every block of the flat state (`StateLayout.offsets`), and the
@@ -87,16 +88,18 @@ class StateLayout:
     """Named blocks of the flat state vector (the only place offsets are defined).
 
     Mechanical part first (``hull_q, leg_x, hull_v, leg_v, pinion_angle, pinion_speed,
-    rotor_angle, rotor_speed``), then the electrical part (``flux_s_ab, flux_r_ab``,
-    (n_machines, 2) each, row-major).  Every block but the hull's holds one part per leg
-    instance, leg 0 first; a one-leg vessel is the thesis' layout.
+    rotor_angle, rotor_speed, hull_radiation``), then the electrical part (``flux_s_ab,
+    flux_r_ab``, (n_machines, 2) each, row-major).  Every block but the hull's holds one
+    part per leg instance, leg 0 first; a one-leg vessel is the thesis' layout.
 
     ``n_x``: leg coordinates per leg; ``n_p``: pinions (= machines) per leg (an int for
-    one leg or a sequence over the legs).
+    one leg or a sequence over the legs); ``n_rad``: the hull's radiation-memory states
+    (Cummins, `salacia.radiation`; 0 for the frequency-domain hull).
     """
 
     n_x: tuple
     n_p: tuple
+    n_rad: int = 0
 
     def __post_init__(self):
         for name in ("n_x", "n_p"):
@@ -110,6 +113,8 @@ class StateLayout:
         return len(self.n_x)
 
     def _size(self, name: str, per_leg: tuple) -> int:
+        if name == "hull_radiation":
+            return self.n_rad
         return 6 if name in _HULL_BLOCKS else (2 if name.startswith("flux") else 1) * sum(per_leg)
 
     @cached_property
@@ -139,7 +144,7 @@ class StateLayout:
 
     @property
     def n_mech(self) -> int:
-        return self.blocks["rotor_speed"].stop
+        return self.blocks["hull_radiation"].stop
 
     @property
     def n(self) -> int:
@@ -242,12 +247,18 @@ def leg_basis(leg_model, cutoff_hz: float) -> LegBasis:
 # =========================================================================== plant
 
 HullArrays = namedtuple("HullArrays", ["m_inv", "c_h", "k_h", "f_re", "f_im", "amplitude", "omega", "alpha",
-                                       "ramp", "f_static"])
+                                       "ramp", "f_static", "rad_a", "rad_b", "rad_c", "wetted", "box", "draught",
+                                       "rho_g"])
 HullArrays.__doc__ = """The hull's terms of eq. 3.12 for the compiled right-hand side:
-``m_inv`` (M_s + M_h)⁻¹, ``c_h`` C_h, ``k_h`` K_h + K_moor (6, 6, symmetrised); the wave
-excitation of `hull.hull_excitation_at` (``f_re``, ``f_im`` [N/m], ``amplitude`` [m],
-``omega`` [rad/s], ``alpha`` [rad], ``ramp`` [s]); ``f_static`` (6,) the static load
-(buoyancy + weight) that balances the hanging legs at t = 0 [N, N m]."""
+``m_inv`` (M_s + M_h)⁻¹ (frequency) or (M_s + A∞)⁻¹ (Cummins), ``c_h`` C_h (zero for
+Cummins), ``k_h`` K_h + K_moor (6, 6, symmetrised); the wave excitation of
+`hull.hull_excitation_at`, one row per wave component (``f_re``, ``f_im`` (n, 6) [N/m],
+``amplitude`` [m], ``omega`` [rad/s], ``alpha`` [rad] (n,), ``ramp`` [s]); ``f_static``
+(6,) the static load (buoyancy + weight) that balances the hanging legs at t = 0 [N, N m];
+the radiation memory (Cummins, `salacia.radiation`): x' = ``rad_a`` x + ``rad_b`` v,
+μ = ``rad_c`` x (empty (0, 0), (0, 6), (6, 0) for the frequency model); ``wetted``
+(``[hull] hydrostatics = wetted_box``) with ``box`` (length, width, height, cog_z) [m],
+``draught`` [m] and ``rho_g`` [N/m³] of `hull.wetted_box_restoring`."""
 
 LegArrays = namedtuple("LegArrays", [
     "x0", "n_x", "p0", "n_p", "n_nodes", "spud6", "obs_dof", "T_obs", "T_obs_t", "omega2", "damp", "g_x",
@@ -440,6 +451,14 @@ def _leg_arrays(leg_model, basis: LegBasis, layout: StateLayout, k: int, a0: flo
         yargs=leg_model.seabed_params.yield_args())
 
 
+def state_layout(model, bases) -> StateLayout:
+    """The `StateLayout` of ``model`` with one `LegBasis` per leg in ``bases``."""
+    bases = (bases,) if isinstance(bases, LegBasis) else tuple(bases)
+    h = model.hull
+    n_rad = h.radiation.n_states if h.hydrodynamics == "cummins" else 0
+    return StateLayout(tuple(b.n_x for b in bases), tuple(lg.n_pinions for lg in model.legs), n_rad)
+
+
 def build_plant(model, bases, cfg: Config | None = None, options: RunOptions = RunOptions()) -> Plant:
     """The right-hand side's arrays for ``model`` with one `LegBasis` per leg in ``bases``.
 
@@ -450,20 +469,30 @@ def build_plant(model, bases, cfg: Config | None = None, options: RunOptions = R
     cfg = cfg or model.cfg
     bases = (bases,) if isinstance(bases, LegBasis) else tuple(bases)
     legs = model.legs
-    layout = StateLayout(tuple(b.n_x for b in bases), tuple(lg.n_pinions for lg in legs))
+    layout = state_layout(model, bases)
     h = model.hull
     # reciprocity makes M_h, C_h, K_h symmetric; their BEM asymmetry (< 1 %, mesh error,
     # docs/hull-bem.md) is removed so that the undamped hull conserves energy
-    c_h = _sym(h.radiation_damping) if options.radiation_damping else np.zeros((6, 6))
-    sea = SeaState.from_config(cfg)
+    c_h = _sym(h.time_domain_damping) if options.radiation_damping else np.zeros((6, 6))
+    regular = cfg.sea.model == "regular"
+    sea = SeaState.from_config(cfg) if regular else IrregularSea.from_config(cfg)
+    f_re, f_im, amplitude, omega, phase = h.excitation_components(sea)
+    rad = h.radiation if h.hydrodynamics == "cummins" else None
+    c = np.ascontiguousarray
     hull_arrays = HullArrays(
-        m_inv=np.ascontiguousarray(np.linalg.inv(_sym(h.total_mass))), c_h=np.ascontiguousarray(c_h),
-        k_h=np.ascontiguousarray(_sym(h.total_stiffness)), f_re=h.f_hat.real.copy(), f_im=h.f_hat.imag.copy(),
-        amplitude=float(sea.wave_amplitude), omega=float(h.omega), alpha=float(sea.wave_phase),
+        m_inv=c(np.linalg.inv(_sym(h.total_mass))), c_h=c(c_h),
+        k_h=c(_sym(h.total_stiffness)), f_re=f_re, f_im=f_im, amplitude=amplitude, omega=omega, alpha=phase,
         ramp=float(cfg.simulation.excitation_ramp_time),
-        f_static=np.ascontiguousarray(h.buoyancy_static + h.gravity, dtype=float))
+        f_static=c(h.buoyancy_static + h.gravity, dtype=float),
+        rad_a=c(rad.a if rad is not None else np.zeros((0, 0)), dtype=float),
+        rad_b=c(rad.b if rad is not None else np.zeros((0, 6)), dtype=float),
+        # no radiation damping (energy check): the memory states run but act on nothing
+        rad_c=c(rad.c if rad is not None and options.radiation_damping else np.zeros((6, layout.n_rad)), dtype=float),
+        wetted=h.hydrostatics == "wetted_box", box=c(h.box if h.box else np.zeros(4), dtype=float),
+        draught=float(h.draught), rho_g=float(cfg.sea.water_density * cfg.sea.gravity))
     zeta_max = cfg.simulation.max_modal_damping_ratio
-    waves = leg_hydro.WaveComponents.from_sea_state(sea)
+    waves = (leg_hydro.WaveComponents.from_sea_state(sea) if regular
+             else leg_hydro.WaveComponents.from_irregular(sea))
     loss = float(getattr(model.machine, "loss_torque", 0.0))
     leg_arrays = tuple(_leg_arrays(lg, b, layout, k, model.a0, model.a1, zeta_max, waves,
                                    cfg.simulation.excitation_ramp_time, loss)
@@ -651,6 +680,13 @@ def mechanics_rhs(t, y, tau_m, history, P):
     dy = np.empty_like(y)
     dy[o.hull_q:o.hull_q + 6] = hv
     f_h = _hull_excitation_nb(t, h.f_re, h.f_im, h.amplitude, h.omega, h.alpha, h.ramp)
+    n_r = h.rad_a.shape[0]
+    if n_r > 0:  # Cummins: the radiation memory μ = C x, x' = A x + B v
+        x_r = y[o.hull_radiation:o.hull_radiation + n_r]
+        dy[o.hull_radiation:o.hull_radiation + n_r] = h.rad_a @ x_r + h.rad_b @ hv
+        f_h = f_h - h.rad_c @ x_r
+    if h.wetted:
+        f_h = f_h + _wetted_box_nb(hq, h.box, h.draught, h.rho_g)
     for k in range(len(P.legs)):
         f_h = f_h + _leg_rhs(t, y, dy, tau_m, history[k], hq, hv, o, P.legs[k], P.brake)
     dy[o.hull_v:o.hull_v + 6] = _hull_acceleration_nb(hq, hv, f_h + h.f_static, h.m_inv, h.c_h, h.k_h)
@@ -728,7 +764,7 @@ def mechanical_energy(y, model, bases, P: Plant) -> float:
     constant added mass; the spudcan's gap-dependent part adds ½ Σ_j Δm_j(gap) v_j² (its
     five DOFs).  Drag only dissipates; the wave and current forces do work from outside."""
     bases = _as_bases(bases)
-    lay = StateLayout(tuple(b.n_x for b in bases), tuple(lg.n_pinions for lg in model.legs))
+    lay = state_layout(model, bases)
     b = lay.blocks
     hq, hv = y[b["hull_q"]], y[b["hull_v"]]
     e = 0.0

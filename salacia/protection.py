@@ -1,16 +1,25 @@
-"""Drive protection and the jack-house check at every output sample (issue 16).
+"""Drive protection and the jack-house check, at every controller sample and accepted
+step (issue 16).
 
 Real jacking drives trip on overcurrent, overspeed and overtorque; a leg that runs off
-the end of its rack stops.  `check_output` is the check of one output sample: a pure
-function of the outputs (`salacia.triton.derived_outputs`, plus the ``_state`` vector)
-and the `ProtectionLimits`, returning a `Trip` or None.  `salacia.triton.Simulation.run`
-calls it right after each output sample is emitted (so the tripping sample is in
-results.nc) and raises `salacia.triton.DriveTrip`; the run stops with ``complete: false``
-and the trip (which machine, what, when) in summary.json.
+the end of its rack stops.  The thresholds are checked where the exact extremes are
+tracked (`salacia.extremes`), inside the integrator's loops:
 
-Between output samples a trip is not seen: it is detected at the next output sample,
-at most ``1/[output] rate`` late (50 ms at the default 20 Hz; every controller sample
-inside ``fullRateWindows``).  Exact per-step tracking is not done here.
+* overcurrent and overtorque at every controller sample, on every machine of every leg
+  (`trip_at_sample`, in `salacia.triton._window_electrics`; in the ``rk45`` driver at
+  every accepted step): the run stops at that sample, which is the last one in results.nc;
+* overspeed and the jack house (a pinion or guide contact beyond the chords' end nodes,
+  `salacia.jacking.check_jack_house`: the rack end is reached) at every accepted step of
+  the mechanics (`trip_at_step`, in `salacia.triton.advance_mechanics`): the trip time is
+  that step's; the run stops at the end of the mechanical window the step is in (at
+  most ``triton.FAST_WINDOW`` = 1 ms later; ``rk45``: the end of the controller sample),
+  and that instant is the last sample in results.nc.
+
+The first exceedance is kept in a record (`new_trip_record`, `TRIP_KINDS`) that
+`trip_from_record` turns into a `Trip`; `salacia.triton.Simulation.run` raises
+`salacia.triton.DriveTrip` with it and the run stops with ``complete: false`` and the
+trip (which machine, what, when) in summary.json.  `check_output`, the same checks on
+one output sample (a pure function of the outputs), runs at every output sample too.
 
 Thresholds (``[protection]``, ratios of the machine's data sheet, `ProtectionLimits`).
 They are engineering defaults of the kind drive data sheets give (a trip level per
@@ -49,14 +58,24 @@ feedback) 421 A (0.68 s), 0.85 ×.  The runs the issue found nonsensical (DTC at
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 
 from salacia import jacking, machine
 
 __all__ = ["ProtectionLimits", "Trip", "limits_from_config", "check_output", "describe_sample",
-           "machine_label"]
+           "machine_label", "TripArgs", "trip_args", "new_trip_record", "trip_at_sample", "trip_at_step",
+           "trip_from_record", "TRIP_KINDS"]
+
+#: kinds of a trip record, by code (``record[REC_KIND]``; −1 while nothing tripped)
+TRIP_KINDS = ("overcurrent", "overtorque", "overspeed", "jack_house")
+_OVERCURRENT, _OVERTORQUE, _OVERSPEED, _JACK_HOUSE = range(4)
+#: slots of a trip record: kind, time [s], machine (or leg), value (SI), contact index
+#: within its leg (pinions, then guide points), its material coordinate s [m]
+REC_KIND, REC_T, REC_INDEX, REC_VALUE, REC_CONTACT, REC_S = range(6)
 
 
 @dataclass(frozen=True)
@@ -195,3 +214,157 @@ def describe_sample(t: float, out: dict, limits: ProtectionLimits) -> str:
         k = int(np.argmax(v))
         parts.append(f"{name} {v[k] / limit:.2f} of its trip limit ({machine_label(k, limits.n_levels)})")
     return f"last output sample t = {t:.6f} s: " + ", ".join(parts)
+
+
+# --------------------------------------------------------------------------- in the compiled loops
+
+TripArgs = namedtuple("TripArgs", ["current_peak", "torque", "speed", "rotor_speed_at", "pinion_angle_at", "n_p",
+                                   "contact_z0", "contact_pinion", "contact_leg", "contact_chord", "leg_p0",
+                                   "r_pinion", "chord_end_z"])
+TripArgs.__doc__ = """What `trip_at_sample` and `trip_at_step` need (a numba namedtuple).
+
+``current_peak`` [A], ``torque`` [N m], ``speed`` [rad/s] the limits; ``rotor_speed_at``,
+``pinion_angle_at`` the starts of those state blocks, ``n_p`` the machines of all legs.
+The jack house's contacts, every leg's pinions then its guide points (none when the check
+is off): ``contact_z0`` (n_c,) material coordinate at θ_p = 0 [m], ``contact_pinion``
+(n_c,) its pinion in the state (−1: a guide point, at its leg's mean pinion angle),
+``contact_leg``, ``contact_chord`` (n_c,); ``leg_p0`` (n_legs + 1,) first pinion of each
+leg; ``r_pinion`` (n_legs,) [m]; ``chord_end_z`` (n_legs, 3, 2) the chords' lowest and
+highest node [m]."""
+
+
+def trip_args(limits: ProtectionLimits, rotor_speed_at: int, pinion_angle_at: int, n_p: int) -> TripArgs:
+    """`TripArgs` of ``limits`` for a state whose rotor speeds and pinion angles (all legs'
+    ``n_p`` machines) start at ``rotor_speed_at`` and ``pinion_angle_at``."""
+    z0, pin, leg_of, chord, p0, r_p, ends = [], [], [], [], [0], [], []
+    for k, (sl, house, jp, chord_node_z) in enumerate(limits.jack_houses):
+        first = sl.start - pinion_angle_at
+        z0 += [house.pinion_z0, house.guide_z0]
+        pin += [first + np.arange(house.pinion_z0.size), np.full(house.guide_z0.size, -1)]
+        chord += [house.pinion_chord, house.guide_chord]
+        leg_of.append(np.full(house.pinion_z0.size + house.guide_z0.size, k))
+        p0.append(sl.stop - pinion_angle_at)
+        r_p.append(jp.r_pinion)
+        cz = np.asarray(chord_node_z, dtype=float)
+        ends.append(np.column_stack((cz[:, 0], cz[:, -1])))
+
+    def cat(parts, dtype):
+        return np.ascontiguousarray(np.concatenate(parts) if parts else np.zeros(0), dtype=dtype)
+
+    return TripArgs(float(limits.current_peak), float(limits.torque), float(limits.speed), int(rotor_speed_at),
+                    int(pinion_angle_at), int(n_p), cat(z0, np.float64), cat(pin, np.int64), cat(leg_of, np.int64),
+                    cat(chord, np.int64), np.asarray(p0, dtype=np.int64), np.asarray(r_p, dtype=float),
+                    np.ascontiguousarray(np.array(ends, dtype=float).reshape(-1, 3, 2)))
+
+
+def new_trip_record() -> np.ndarray:
+    """An empty trip record (kind −1: nothing tripped); the kernels fill it once."""
+    rec = np.full(6, np.nan)
+    rec[REC_KIND] = -1.0
+    return rec
+
+
+@nb.njit(cache=True)
+def _record(rec, kind, t, index, value, contact=-1.0, s=math.nan):
+    rec[REC_KIND], rec[REC_T], rec[REC_INDEX], rec[REC_VALUE] = kind, t, index, value
+    rec[REC_CONTACT], rec[REC_S] = contact, s
+
+
+@nb.njit(cache=True)
+def trip_at_sample(t, i_s_ab, tau, args, rec):
+    """Overcurrent, then overtorque, at one controller sample ``t`` [s] (compiled): stator
+    currents ``i_s_ab`` (n_p, 2) [A], torques ``tau`` (n_p,) [N m] of every machine.
+    Records the first exceedance (the worst machine) in ``rec``; True once tripped.
+    Non-finite values do not trip (the integrator stops on them with its own diagnosis)."""
+    if rec[REC_KIND] >= 0.0:
+        return True
+    worst, m = args.current_peak, -1
+    for k in range(tau.shape[0]):
+        a = math.hypot(i_s_ab[k, 0], i_s_ab[k, 1])
+        if a > worst:
+            worst, m = a, k
+    if m >= 0:
+        _record(rec, _OVERCURRENT, t, m, worst)
+        return True
+    worst = args.torque
+    for k in range(tau.shape[0]):
+        if abs(tau[k]) > worst:
+            worst, m = abs(tau[k]), k
+    if m >= 0:
+        _record(rec, _OVERTORQUE, t, m, worst)
+        return True
+    return False
+
+
+@nb.njit(cache=True)
+def trip_at_step(t, y, args, rec):
+    """Overspeed, then the jack house, at one accepted state ``y`` at ``t`` [s] (compiled):
+    records the first exceedance in ``rec`` (overspeed: the fastest machine; jack house:
+    the contact furthest beyond its chord's end, per `jacking.locate`); True once tripped."""
+    if rec[REC_KIND] >= 0.0:
+        return True
+    worst, m = args.speed, -1
+    for k in range(args.n_p):
+        w = abs(y[args.rotor_speed_at + k])
+        if w > worst:
+            worst, m = w, k
+    if m >= 0:
+        _record(rec, _OVERSPEED, t, m, worst)
+        return True
+    worst, c_worst, s_worst = 0.0, -1, 0.0
+    for c in range(args.contact_z0.shape[0]):
+        leg = args.contact_leg[c]
+        p = args.contact_pinion[c]
+        if p >= 0:
+            theta = y[args.pinion_angle_at + p]
+        else:
+            a, b = args.leg_p0[leg], args.leg_p0[leg + 1]
+            theta = 0.0
+            for i in range(a, b):
+                theta += y[args.pinion_angle_at + i]
+            theta /= b - a
+        s = args.contact_z0[c] + args.r_pinion[leg] * theta
+        lo, hi = args.chord_end_z[leg, args.contact_chord[c], 0], args.chord_end_z[leg, args.contact_chord[c], 1]
+        beyond = max(s - hi, lo - s)
+        if beyond > worst:
+            worst, c_worst, s_worst = beyond, c, s
+    if c_worst >= 0:
+        leg = args.contact_leg[c_worst]
+        first = 0
+        while args.contact_leg[first] != leg:
+            first += 1
+        _record(rec, _JACK_HOUSE, t, leg, worst, c_worst - first, s_worst)
+        return True
+    return False
+
+
+def trip_from_record(rec: np.ndarray, limits: ProtectionLimits, n_p: tuple = ()) -> Trip | None:
+    """The `Trip` of a filled record (None while empty), its message as `check_output`'s.
+    ``n_p``: machines per leg (`plant.StateLayout.n_p`), to name a machine's leg when there
+    are several; the machine index is the state's (all legs)."""
+    if not rec[REC_KIND] >= 0.0:
+        return None
+    kind = TRIP_KINDS[int(rec[REC_KIND])]
+    t, value = float(rec[REC_T]), float(rec[REC_VALUE])
+    if kind != "jack_house":
+        m = int(rec[REC_INDEX])
+        limit, unit, what, text = {
+            "overcurrent": (limits.current_peak, "A", "stator current peak", limits.current_text),
+            "overtorque": (limits.torque, "N m", "electromagnetic torque", limits.torque_text),
+            "overspeed": (limits.speed, "rad/s", "rotor speed", limits.speed_text)}[kind]
+        label = machine_label(m, limits.n_levels)
+        if len(n_p) > 1:
+            label += f" of leg {int(np.searchsorted(np.cumsum(n_p), m, side='right'))}"
+        return Trip(kind, t, m, value, float(limit), unit,
+                    f"{kind} trip at t = {t:.6f} s: {label} {what} {value:.4g} {unit} > {limit:.4g} {unit} "
+                    f"({text}, [protection])")
+    leg_k, c, s = int(rec[REC_INDEX]), int(rec[REC_CONTACT]), float(rec[REC_S])
+    _, house, _, chord_node_z = limits.jack_houses[leg_k]
+    n_pin = house.pinion_z0.size
+    what, k = ("pinion", c) if c < n_pin else ("guide point", c - n_pin)
+    chord = int((house.pinion_chord if c < n_pin else house.guide_chord)[k])
+    leg_text = f" (leg {leg_k})" if len(limits.jack_houses) > 1 else ""
+    return Trip("jack_house", t, None, value, 0.0, "m",
+                f"jack house{leg_text}: rack end reached — leg has run out of the jack house at t={t:.6g} s: "
+                f"{what} {k} (chord {'ABC'[chord]}) meshes material coordinate s={s:.4f} m, outside the chord's "
+                f"nodes [{chord_node_z[chord, 0]:.4f}, {chord_node_z[chord, -1]:.4f}] m ({value:.3g} m beyond)")

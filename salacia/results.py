@@ -9,11 +9,19 @@ are those of docs/architecture.md.
 
 The file follows the CF conventions (``Conventions = "CF-1.10"``): global ``title``,
 ``history``, ``source``, ``references``; every variable has ``units`` (UDUNITS strings)
-and ``long_name``; the time coordinate has ``standard_name = "time"``, ``units = "s"``
-(seconds from the start of the run; the canonical unit of the ``time`` standard name),
-``axis = "T"``.  The one exception is ``hull_displacement``, which holds metres (surge,
-sway, heave) and radians (roll, pitch, yaw) in one variable: its ``units = "m, rad"``
-is not a UDUNITS string (CF has no unit for such a variable).
+and ``long_name``, the label and index coordinates a ``long_name`` (`DIM_LONG_NAMES`);
+the time coordinate has ``standard_name = "time"``, ``units = "s"`` (seconds from the
+start of the run; the canonical unit of the ``time`` standard name), ``axis = "T"`` and
+no ``_FillValue``.  The IOOS compliance checker (``cf:1.10``,
+`tests/test_results_cf.py`) finds no other error than two known departures:
+
+* ``time``: CF §4.4 wants a reference instant in a time coordinate's units
+  (``s since <epoch>``); a simulation has no calendar instant, and with one every
+  reader that opens the file with xarray's defaults (`salacia.neptunus`) would get
+  datetimes instead of seconds.
+* ``hull_displacement`` holds metres (surge, sway, heave) and radians (roll, pitch,
+  yaw) in one variable: its ``units = "m, rad"`` is not a UDUNITS string (CF has no
+  unit for such a variable; splitting it would change the file's variables).
 
 A write that fails (disk full: ``ENOSPC``) raises `OutputWriteError` (an `OSError`)
 naming the file and how many samples it holds; the writer is then closed without
@@ -45,6 +53,27 @@ __all__ = ["Series", "RUN_SERIES", "ResultsWriter", "OutputWriteError", "RunFold
 
 #: the CF conventions version results.nc follows
 CF_CONVENTIONS = "CF-1.10"
+#: ``long_name`` of the label and index coordinates of results.nc (docs/architecture.md);
+#: a dimension not listed here gets ``"<dim> index"``
+DIM_LONG_NAMES = {
+    "hull_dof": "hull degree of freedom (Surge, Sway, Heave, Roll, Pitch, Yaw)",
+    "node": "leg node index ([vessel] detailLeg)",
+    "xyz": "global axis (x along the hull, y across, z up)",
+    "element": "leg element index ([vessel] detailLeg)",
+    "end": "element end (0 first node, 1 second node)",
+    "chord": "leg chord (A, B, C)",
+    "level": "pinion level index (0 lowest)",
+    "side": "pinion side (the two opposed pinions of a level)",
+    "machine": "machine (= pinion) index m = (chord n_levels + level) 2 + side",
+    "ab": "stationary-frame space-vector component (alpha, beta)",
+    "guide": "leg guide (lower, upper)",
+    "direction": "horizontal direction (x, y)",
+    "axis": "rotation axis (roll about x, pitch about y)",
+    "mode": "mode number of the leg held by the jack house (1 lowest)",
+    "leg": "vessel leg index",
+    "radiation_pair": "coupled pair of hull DOFs of the Cummins radiation fit",
+    "radiation_quantity": "quantity a fit R² measures (kernel K(t), damping B(w))",
+}
 #: characters of the header kept for ``stop_reason`` (the placeholder "running" is padded
 #: to it), so that writing the final reason at `ResultsWriter.close` never moves the data
 STATUS_RESERVE = 4096
@@ -83,6 +112,7 @@ class Series:
 #: solver (`salacia.runner`), read by `salacia.neptunus`.
 RUN_SERIES: dict[str, Series] = {
     "hull_displacement": Series(("hull_dof",), "m, rad", "hull centroid displacement (surge, sway, heave [m]; roll, pitch, yaw [rad])"),
+    "wave_elevation": Series((), "m", "incident wave elevation at the hull centre (x = y = 0) above the still-water level, without the excitation ramp"),
     "node_displacement": Series(("node", "xyz"), "m", "leg node displacement from the reference geometry"),
     "element_axial_force": Series(("element",), "N", "element axial force, tension positive"),
     "chord_axial_force": Series(("chord",), "N", "chord axial force at the lowest pinion level, tension positive"),
@@ -150,7 +180,7 @@ class ResultsWriter:
               "references": "docs/architecture.md (variables and units); shared/design/salacia-design.md"}
         init = xr.Dataset(attrs={**cf, **attrs, "complete": 0, "stop_reason": "running".ljust(STATUS_RESERVE)})
         for dim, values in coords.items():
-            init.coords[dim] = (dim, np.asarray(values))
+            init.coords[dim] = (dim, np.asarray(values), {"long_name": DIM_LONG_NAMES.get(dim, f"{dim} index")})
         init.coords["time"] = ("time", np.zeros(0), {"standard_name": "time", "units": "s", "axis": "T",
                                                      "long_name": "time from the start of the run"})
         for name, (dims, values, units, long_name) in static.items():
@@ -160,7 +190,9 @@ class ResultsWriter:
             init[name] = (("time",) + s.dims, np.zeros(shape),
                           {"units": s.units, "long_name": s.long_name})
         try:
-            init.to_netcdf(self.path, format="NETCDF3_64BIT", unlimited_dims=["time"])
+            # CF §2.5.1: a coordinate variable has no _FillValue (xarray gives floats NaN)
+            init.to_netcdf(self.path, format="NETCDF3_64BIT", unlimited_dims=["time"],
+                           encoding={"time": {"_FillValue": None}})
             self._nc = netCDF4.Dataset(self.path, "a")
         except (OSError, RuntimeError) as exc:
             code = _errno_of(exc)

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from salacia import jacking, leg, machine, metrics
+from salacia import hull, jacking, leg, machine, metrics
 from salacia import protection
 from salacia.config import Config, check_run
 from salacia.extremes import summary_values
@@ -36,6 +36,7 @@ from salacia.plant import RunOptions
 from salacia.interrupts import Interrupted, SignalGuard, exit_status
 from salacia.results import (RUN_SERIES, OutputWriteError, ResultsWriter, RunFolderError, check_run_dir,
                              new_run_dir, release_space, reserve_space, write_json_atomic)
+from salacia.sea import sea_state_description
 from salacia.triton import DriveTrip, Simulation, SimulationError, StopRequested
 
 log = logging.getLogger(__name__)
@@ -110,7 +111,7 @@ class SummaryAccumulator:
     KEYS = ("penetration", "seabed_force", "seabed_moment", "chord_axial_force", "pinion_force",
             "leg_moment_jacking", "leg_moment_guides", "machine_torque", "leg_speed_setpoint",
             "rotor_speed", "hull_displacement", "rack_displacement", "leg_load", "leg_seabed_force",
-            "leg_penetration", "leg_rack_phase")
+            "leg_penetration", "leg_rack_phase", "wave_elevation")
 
     def __init__(self):
         self.t = []
@@ -198,7 +199,7 @@ def summarise(acc: SummaryAccumulator, model, cfg: Config, complete: bool, stop_
     out["energy_consumed_J"] = float(acc.energy[0])
     out["energy_regenerated_J"] = float(acc.energy[1])
     heave = d["hull_displacement"][:, 2]
-    period = cfg.sea.wave_period
+    period = cfg.sea.wave_period if cfg.sea.model == "regular" else cfg.sea.peak_period
     out["hull_heave_initial_amplitude_m"] = metrics.window_amplitude(t, heave, t[0], t[0] + period)
     out["hull_heave_final_amplitude_m"] = metrics.window_amplitude(t, heave, t[-1] - period, t[-1])
     out["hull_lift_m"] = metrics.window_mean(t, heave, t[-1] - period, t[-1])
@@ -218,6 +219,7 @@ def summarise(acc: SummaryAccumulator, model, cfg: Config, complete: bool, stop_
         out = ordered
     if model.n_legs > 1:
         out.update(_vessel_summary(t, d, model, extremes, complete, tau_max))
+    out["sea"] = sea_state_description(cfg, t, d["wave_elevation"])
     return out
 
 
@@ -263,12 +265,51 @@ def _vessel_summary(t, d, model, extremes, complete: bool, tau_max: float) -> di
             "legs": legs_out}
 
 
+def _radiation_fit_data(hull_model) -> tuple[dict, dict]:
+    """results.nc's record of the Cummins fit (coords, static data): per retained pair the
+    BEM's K(t) and B(w) and the realisation's, each over the BEM's max|.| (so that one
+    variable holds the pairs of different units), on 0..t_max and the BEM grid."""
+    from salacia import radiation
+
+    rad = hull_model.radiation
+    sw = hull_model.sweep
+    w, b_w = sw["omega"].values, sw["radiation_damping"].values
+    t = np.linspace(0.0, rad.t_max, 241)
+    k_bem = radiation.retardation_functions(w, 0.5 * (b_w + b_w.transpose(0, 2, 1)), t, tail_exponent="local")
+    k_fit, b_fit = rad.kernel(t), rad.damping(w)
+    names = [hull.DOF_NAMES[i] if i == j else f"{hull.DOF_NAMES[i]}-{hull.DOF_NAMES[j]}" for i, j in rad.pairs]
+    rows = [(i, j) for i, j in rad.pairs]
+
+    def norm(a, ref):
+        return np.array([a[:, i, j] / max(np.abs(ref[:, i, j]).max(), 1e-300) for i, j in rows])
+
+    b_sym = 0.5 * (b_w + b_w.transpose(0, 2, 1))
+    coords = {"radiation_pair": np.array(names)}
+    static = {
+        "radiation_time": (("radiation_lag",), t, "s", "time lag of the retardation functions K(t)"),
+        "radiation_frequency": (("radiation_omega",), w, "rad/s", "BEM frequencies of the Cummins sweep"),
+        "radiation_kernel_bem": (("radiation_pair", "radiation_lag"), norm(k_bem, k_bem), "1",
+                                 "K(t) from the BEM damping (Ogilvie), over its max |K|"),
+        "radiation_kernel_fit": (("radiation_pair", "radiation_lag"), norm(k_fit, k_bem), "1",
+                                 "K(t) of the state-space realisation, over the BEM's max |K|"),
+        "radiation_damping_bem": (("radiation_pair", "radiation_omega"), norm(b_sym, b_sym), "1",
+                                  "BEM radiation damping B(w), over its max |B|"),
+        "radiation_damping_fit": (("radiation_pair", "radiation_omega"), norm(b_fit, b_sym), "1",
+                                  "Re K(iw) of the state-space realisation, over the BEM's max |B|"),
+        "radiation_fit_r2": (("radiation_pair", "radiation_quantity"),
+                             np.column_stack((rad.r2_kernel, rad.r2_damping)), "1",
+                             "R² of the fit: K(t), B(w)"),
+    }
+    return coords | {"radiation_quantity": np.array(["kernel", "damping"])}, static
+
+
 def _static_data(sim):
     m = sim.model
     g = sim.ctx.leg.geometry
     shapes = m.modes.shapes.T.reshape(len(m.modes.frequency_hz), g.n_nodes, 6)[:, :, :3]
     norm = np.max(np.abs(shapes), axis=(1, 2), keepdims=True)
-    return {
+    extra = _radiation_fit_data(m.hull)[1] if m.hull.hydrodynamics == "cummins" else {}
+    return extra | {
         "node_reference_position": (("node", "xyz"), g.nodes, "m", "leg node position at t = 0"),
         "element_nodes": (("element", "end"), g.elements, "1", "element end nodes"),
         "element_type": (("element",), g.element_type, "1", "0 chord, 1 horizontal, 2 diagonal, 3 spudcan link"),
@@ -290,7 +331,8 @@ def _coords(sim):
             "level": np.arange(n_l), "side": np.arange(2), "machine": np.arange(m.n_pinions),
             "ab": np.array(["alpha", "beta"]), "guide": np.array(["lower", "upper"]),
             "direction": np.array(["x", "y"]), "axis": np.array(["roll", "pitch"]),
-            "mode": np.arange(1, len(m.modes.frequency_hz) + 1), "leg": np.arange(m.n_legs)}
+            "mode": np.arange(1, len(m.modes.frequency_hz) + 1), "leg": np.arange(m.n_legs),
+            **(_radiation_fit_data(m.hull)[0] if m.hull.hydrodynamics == "cummins" else {})}
 
 
 def run_simulation(cfg: Config, run_id: str | None = None, output_dir=None, progress: bool = True,

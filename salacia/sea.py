@@ -58,6 +58,7 @@ __all__ = [
     "airy_acceleration_kernel",
     "airy_dynamic_pressure_kernel",
     "IrregularSea",
+    "sea_state_description",
     "SeaDiscretisationWarning",
     "pierson_moskowitz",
     "jonswap",
@@ -950,3 +951,37 @@ class IrregularSea:
     def dynamic_pressure(self, points, t):
         """Dynamic pressure -rho dphi/dt [Pa] (hydrostatic part excluded)."""
         return self._evaluate(points, t, "pressure")
+
+
+def sea_state_description(cfg, t=None, eta=None) -> dict:
+    """summary.json's ``sea`` (issue 11 item 4): the configured sea state and, for an
+    irregular sea, the discretised Hs = 4 sqrt(m0) of its components and the realised
+    Hs = 4 std(eta) of the record ``eta`` [m] at times ``t`` [s] (the hull centre's
+    elevation, `IrregularSea.elevation`) after the excitation ramp.
+
+    Keys: ``model``; regular: ``wave_height_m``, ``wave_period_s``; irregular:
+    ``significant_wave_height_m``, ``peak_period_s`` (jonswap), ``peak_enhancement``
+    (the gamma used: the DNV rule's when the key is 0), ``seed``, ``n_components``,
+    ``spreading``, ``mean_direction_deg``, ``discretised_hs_m``, ``realised_hs_m``
+    (None for a record shorter than two peak periods).
+    """
+    sea = cfg.sea
+    out = {"model": sea.model, "mean_direction_deg": float(sea.wave_direction)}
+    if sea.model == "regular":
+        out.update(wave_height_m=float(sea.wave_height), wave_period_s=float(sea.wave_period))
+        return out
+    irregular = IrregularSea.from_config(cfg)
+    out.update(significant_wave_height_m=float(sea.significant_wave_height) if sea.model == "jonswap" else None,
+               peak_period_s=float(sea.peak_period) if sea.model == "jonswap" else None,
+               spectrum_file=sea.spectrum_file if sea.model == "spectrum" else None,
+               seed=int(sea.seed), n_components=int(sea.n_components), spreading=sea.spreading,
+               discretised_hs_m=irregular.significant_wave_height, realised_hs_m=None)
+    if sea.model == "jonswap":
+        out["peak_enhancement"] = (float(sea.peak_enhancement) if sea.peak_enhancement > 0.0
+                                   else dnv_peak_enhancement(sea.significant_wave_height, sea.peak_period))
+    if t is not None and eta is not None:
+        t, eta = np.asarray(t, dtype=float), np.asarray(eta, dtype=float)
+        keep = t >= cfg.simulation.excitation_ramp_time
+        if keep.sum() > 1 and t[keep][-1] - t[keep][0] >= 2.0 * sea.peak_period:
+            out["realised_hs_m"] = float(4.0 * np.std(eta[keep]))
+    return out

@@ -4,8 +4,9 @@ This module's one job is the *definition* of a study; nothing here runs or write
 *study file* (INI, like ``config.ini``) names a base config, the axes (config keys and
 their values) and the criteria; `load_study` turns it into a validated `Study` whose
 `Case` s are ordinary run configs, every one checked with `salacia.config.load_config`
-before any case starts.  The criteria (`Criterion`, `DEFAULT_CRITERIA`) and the summary
-metrics they apply to (`summary_metric_names`, `metric_units`) are defined here too.
+and `salacia.config.check_run` before any case starts.  The criteria (`Criterion`,
+`DEFAULT_CRITERIA`) and the summary metrics they apply to (`summary_metric_names`,
+`metric_units`) are defined here too.
 
 Running a study (locks, one case, serial and Dask execution, resume) is
 `salacia.study_runner`; its results, ``output/<study-id>/study.nc`` with the criteria
@@ -691,14 +692,17 @@ def _criterion(metric: str, value: str | None, known: Sequence[str], src: str) -
 
 def _validated_cases(candidates: Sequence[Case], base_path: Path, common: Mapping[str, str], kind: str,
                      skip_invalid: bool, src: str) -> tuple[list[Case], list[tuple[Case, str]], dict]:
-    """Every case's config through `salacia.config.load_config`: the valid cases, the skipped
-    ``(case, reason)`` refused combinations of a ``[grid]``, and ``{case name: Config}``."""
-    from salacia.config import ConfigError, load_config
+    """Every case's config through `salacia.config.load_config` and the run checks of
+    `salacia.config.check_run` (those solver.py applies before a run, e.g. a DTC sampling
+    frequency too low for the machine): the valid cases, the skipped ``(case, reason)``
+    refused combinations of a ``[grid]``, and ``{case name: Config}``."""
+    from salacia.config import ConfigError, check_run, load_config
 
     configs, cases, failed = {}, [], []
     for case in candidates:
         try:
             cfg = load_config(base_path, {**common, **dict(case.overrides)})
+            check_run(cfg)  # study cases always run driven (study_runner: no braked runs)
         except ConfigError as exc:
             failed.append((case, exc))
             continue

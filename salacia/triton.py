@@ -40,8 +40,8 @@ from salacia.control_kernels import filtered_attitude, levelling_correction
 from salacia.extremes import leg_monitor, new_extremes, track_machines, track_step
 from salacia.plant import (LegBasis, Plant, RunOptions, StateLayout, build_plant, full_rhs, initial_history,
                            initial_state, leg_basis, leg_interface_at, leg_interface_forces, mechanics_rhs,
-                           observed_leg_state, spudcan_positions, spudcan_reaction, static_model_inputs,
-                           updated_histories)
+                           observed_leg_state, spudcan_positions, spudcan_reaction, state_layout,
+                           static_model_inputs, updated_histories)
 
 log = logging.getLogger(__name__)
 
@@ -77,7 +77,8 @@ class SimulationError(RuntimeError):
 
 
 class DriveTrip(SimulationError):
-    """A drive protection or the jack-house check stopped the run at an output sample;
+    """A drive protection or the jack-house check stopped the run (at the tripping controller
+    sample, or the end of the mechanical window of the tripping step; `salacia.protection`);
     ``trip`` the `salacia.protection.Trip` (issue 16)."""
 
     def __init__(self, trip):
@@ -124,13 +125,16 @@ def _tau_interp(t, t0, dt_s, tau_samples):
 
 
 @nb.njit(cache=True)
-def advance_mechanics(y, t0, t1, tau_samples, dt_s, history, h, rtol, atol, h_min, P, monitors, ext):
+def advance_mechanics(y, t0, t1, tau_samples, dt_s, history, h, rtol, atol, h_min, P, monitors, ext, trip_args,
+                      trip):
     """Compiled adaptive Dormand–Prince 5(4) of the mechanics from t0 to t1.
 
     Torque from ``tau_samples`` (k, n_p) at t0 + j dt_s; seabed history and the run's
     extremes (``ext``, `extremes.track_step` with the legs' ``monitors``) updated after
-    every accepted step.  Error norm and step control as SciPy's RK45 (rms norm,
-    safety 0.9, factor in [0.2, 10]).  Returns ``(y, history, h, status, n_steps)``;
+    every accepted step, and the first overspeed or jack-house exceedance recorded in
+    ``trip`` (`protection.trip_at_step` with ``trip_args``; the caller stops the run).
+    Error norm and step control as SciPy's RK45 (rms norm, safety 0.9, factor in
+    [0.2, 10]).  Returns ``(y, history, h, status, n_steps)``;
     status 0 ok, 1 step below ``h_min``, 2 non-finite state.
     """
     n = y.shape[0]
@@ -176,6 +180,7 @@ def advance_mechanics(y, t0, t1, tau_samples, dt_s, history, h, rtol, atol, h_mi
                 f0 = K[6].copy()
                 history = updated_histories(y, history, P)
                 track_step(t, y, history, P, monitors, ext)
+                protection.trip_at_step(t, y, trip_args, trip)
                 n_steps += 1
                 if h_try >= h or t < t1:
                     h = h_try * fac
@@ -240,7 +245,7 @@ def _sample_step_compiled(ctl, i_s, om_m, w_ref, T_s, v_dc):
 
 @nb.njit(cache=True)
 def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, history, P, ctl, v_dc,
-                      switch_count, energy, held, u_held, om_u_held, omega_e_held, n_sw_held, ext):
+                      switch_count, energy, held, u_held, om_u_held, omega_e_held, n_sw_held, ext, trip_args, trip):
     """Controller samples and exact electrical steps over one fast-path window (compiled).
 
     ``ctl`` the controller's `loop_arguments` (its type picks the law, `sample_step`).
@@ -248,8 +253,10 @@ def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, history, P, ctl, v_dc,
     ``om_u_held``, ``omega_e_held``, legs switched ``n_sw_held``) instead of sampling the
     controller — the command of `initial_command` at t = 0.  The rotor speed is
     extrapolated linearly from the window start (module docstring).  Every sample's
-    currents and torque go to the run's extremes ``ext`` (`extremes.track_machines`).  Returns the torque
-    samples (m+1, n_p), the new fluxes, and the last sample's ω_e and v*.
+    currents and torque go to the run's extremes ``ext`` (`extremes.track_machines`) and to the
+    overcurrent and overtorque checks (`protection.trip_at_sample`, recorded in ``trip``): the
+    window ends at the first sample over a limit.  Returns the torque samples (m'+1, n_p) of
+    the m' <= m samples done, the new fluxes, and the last sample's ω_e and v*.
     """
     n_p = P.machines.R_s.shape[0]
     rs = P.offset.rotor_speed
@@ -285,6 +292,8 @@ def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, history, P, ctl, v_dc,
         lam_s, lam_r, i_s, tau_j = electrical_sample(lam_s, lam_r, u0, om_u, om_mid, T_s, P)
         track_machines(tj + T_s, i_s, tau_j, ext)
         tau[j + 1] = tau_j
+        if protection.trip_at_sample(tj + T_s, i_s, tau_j, trip_args, trip):
+            return tau[:j + 2].copy(), lam_s, lam_r, omega_e, v_leg
     return tau, lam_s, lam_r, omega_e, v_leg
 
 
@@ -402,8 +411,11 @@ def derived_outputs(ctx: _OutputContext, P: Plant, t: float, y: np.ndarray, hist
         slip = np.full(n_p, np.nan)
         v_set = 0.0
     shape3 = (3, jp.n_levels, 2)
+    h = P.hull
     return vessel_outputs(ctx, P, y, history) | {
         "hull_displacement": hq.copy(),
+        # the incident wave at the hull centre, eta = sum a sin(w t + phi) (salacia.sea)
+        "wave_elevation": float(np.sum(h.amplitude * np.sin(h.omega * t + h.alpha))),
         "node_displacement": qn[:, :3].copy(),
         "element_axial_force": n_el,
         "chord_axial_force": chord_force,
@@ -457,7 +469,7 @@ class Simulation:
             raise ValueError(f"integrator = {self.integrator!r}: allowed rk45 | fast")
         cutoff = 0.0 if self.integrator == "rk45" else cfg.simulation.modal_cutoff_frequency
         self.bases = tuple(leg_basis(lm, cutoff) for lm in model.legs)
-        self.layout = StateLayout(tuple(b.n_x for b in self.bases), tuple(lm.n_pinions for lm in model.legs))
+        self.layout = state_layout(model, self.bases)
         self.brake = options.brake
         self.P = build_plant(model, self.bases, cfg, options)
         self.v_dc = float(cfg.inverter.dc_voltage)
@@ -542,13 +554,17 @@ class Simulation:
 
     # ------------------------------------------------------------------ helpers
     def _track(self, t, y, history):
-        """The run's extremes at a state outside the compiled loop (t = 0, the rk45 steps)."""
+        """The run's extremes and trip checks at a state outside the compiled loop (t = 0,
+        the rk45 steps)."""
         track_step(t, y[:self.layout.n_mech], history, self.P, self.monitors, self.extremes)
+        protection.trip_at_step(t, y, self.trip_args, self.trip_record)
         if self.controller is not None:
             b, mp = self.layout.blocks, self.P.machines
             i_s = self._stator_currents(y)
-            track_machines(t, i_s, machine.torque(y[b["flux_s_ab"]].reshape(-1, 2), i_s, mp.pole_pairs),
-                           self.extremes)
+            tau = machine.torque(y[b["flux_s_ab"]].reshape(-1, 2), i_s, mp.pole_pairs)
+            track_machines(t, i_s, tau, self.extremes)
+            protection.trip_at_sample(t, np.ascontiguousarray(i_s), np.ascontiguousarray(tau), self.trip_args,
+                                      self.trip_record)
 
     def _stator_currents(self, y):
         b, mp = self.layout.blocks, self.P.machines
@@ -562,38 +578,103 @@ class Simulation:
                                    i_s_ab=np.ascontiguousarray(self._stator_currents(y)), v_dc=self.v_dc,
                                    hull_q=y[self.layout.blocks["hull_q"]].copy())
 
+    #: the likely cause named by `diagnose` for a block
+    _CAUSES = {
+        "hull_q": "hull motion: check the wave height/period and the BEM coefficients",
+        "hull_v": "hull motion: check the wave height/period and the BEM coefficients",
+        "hull_radiation": "hull motion: check the wave height/period and the BEM coefficients",
+        "leg_x": "leg structure: a contact spring too stiff for the tolerances, or the seabed curves",
+        "leg_v": "leg structure: a contact spring too stiff for the tolerances, or the seabed curves",
+        "pinion_angle": "rack-pinion mesh or gearbox (meshStiffness, gearboxStiffness, backlash)",
+        "pinion_speed": "rack-pinion mesh or gearbox (meshStiffness, gearboxStiffness, backlash)",
+        "rotor_angle": "drive: machine torque or control gains (speedKp/Ki, torqueLimitRatio)",
+        "rotor_speed": "drive: machine torque or control gains (speedKp/Ki, torqueLimitRatio)",
+        "flux_s_ab": "machine electrics: voltage/flux control (law, samplingFrequency, fluxBandRatio)",
+        "flux_r_ab": "machine electrics: voltage/flux control (law, samplingFrequency, fluxBandRatio)",
+    }
+
+    def state_scales(self, t: float) -> tuple[np.ndarray, np.ndarray, dict]:
+        """Physical scale of every state entry at time ``t`` [s], for `diagnose`.
+
+        Returns ``(reference (n,), scale (n,), text)``: the entry's size is
+        ``|y - reference| / scale`` (≲ 1 in a sane run), ``text`` says each block's scale.
+        Hull: translations by the hull length L, rotations by 1 rad, speeds by √(g L) and
+        √(g/L).  Leg coordinates by the largest node translation (over the leg length L_leg)
+        or rotation (over 1 rad) that the coordinate alone makes (its basis column), speeds
+        by √(g L_leg), √(g/L_leg).  Rotor speeds by the synchronous speed ω_s = 4π f_n/p,
+        pinion speeds by ω_s/n_g; angles from their initial value by ω_s t + 1 rad (and /n_g):
+        a rotor turns without bound in normal operation, but not faster than that.  Fluxes by
+        the rated flux √(2/3) U_n/(2π f_n).  A block without a scale here (scale inf) is
+        named only when non-finite.
+        """
+        lay, cfg = self.layout, self.cfg
+        g = float(cfg.sea.gravity)
+        ref, scale = np.zeros(lay.n), np.full(lay.n, np.inf)
+        text = {}
+        b = lay.blocks
+        length = float(cfg.hull.length)
+        scale[b["hull_q"]] = [length] * 3 + [1.0] * 3
+        scale[b["hull_v"]] = [math.sqrt(g * length)] * 3 + [math.sqrt(g / length)] * 3
+        text["hull_q"] = f"hull length {length:.4g} m, 1 rad"
+        text["hull_v"] = (f"√(g L_hull) = {math.sqrt(g * length):.3g} m/s, "
+                          f"√(g/L_hull) = {math.sqrt(g / length):.3g} rad/s")
+        mc = cfg.machine
+        w_sync = 4.0 * math.pi * mc.rated_frequency / mc.poles
+        psi_n = math.sqrt(2.0 / 3.0) * mc.rated_voltage / (2.0 * math.pi * mc.rated_frequency)
+        for k, (lm, basis) in enumerate(zip(self.model.legs, self.bases)):
+            lb = lay.leg_blocks(k)
+            z = lm.geometry.nodes[:, 2]
+            l_leg = float(z.max() - z.min())
+            T = np.abs(basis.T).reshape(-1, 6, basis.T.shape[1])  # (node, dof, coordinate)
+            per_m = T[:, :3].max(axis=(0, 1))  # largest node translation per unit coordinate
+            per_rad = T[:, 3:].max(axis=(0, 1))
+            with np.errstate(divide="ignore"):
+                scale[lb["leg_x"]] = 1.0 / np.maximum(per_m / l_leg, per_rad)
+                scale[lb["leg_v"]] = 1.0 / np.maximum(per_m / math.sqrt(g * l_leg), per_rad / math.sqrt(g / l_leg))
+            text["leg_x"] = f"its node translation over the leg length {l_leg:.4g} m, rotation over 1 rad"
+            text["leg_v"] = (f"its node speed over √(g L_leg) = {math.sqrt(g * l_leg):.3g} m/s, "
+                             f"over √(g/L_leg) = {math.sqrt(g / l_leg):.3g} rad/s")
+            n_g = float(lm.jacking_params.n_gear)
+            for name, w in (("rotor", w_sync), ("pinion", w_sync / n_g)):
+                ref[lb[f"{name}_angle"]] = self.y0[lb[f"{name}_angle"]]
+                scale[lb[f"{name}_angle"]] = w * max(float(t), 0.0) + 1.0
+                scale[lb[f"{name}_speed"]] = w
+                text[f"{name}_angle"] = f"its change over {w:.4g} rad/s × t + 1 rad"
+                text[f"{name}_speed"] = f"{w:.4g} rad/s" + (" = ω_sync" if name == "rotor" else " = ω_sync/n_g")
+        for name in ("flux_s_ab", "flux_r_ab"):
+            scale[b[name]] = psi_n
+            text[name] = f"rated flux {psi_n:.3g} Wb"
+        return ref, scale, text
+
     def diagnose(self, t: float, y: np.ndarray) -> str:
-        """Where the state went non-finite or largest, and the likely cause."""
+        """Where the state went non-finite, or the entry furthest beyond its physical scale
+        (`state_scales`), and the likely cause."""
+        y = np.asarray(y, dtype=float)
         bad = np.flatnonzero(~np.isfinite(y))
+        size_text = ""
         if bad.size:
             idx = int(bad[0])
             what = "non-finite"
         else:
-            idx = int(np.argmax(np.abs(y)))
+            ref, scale, text = self.state_scales(t)
+            ratio = np.abs(y - ref) / scale
+            idx = int(np.argmax(ratio))
             what = "largest"
+            size_text = f"; {ratio[idx]:.3g} × its scale: {text.get(self.layout.locate(idx)[0], '')}"
         name, k = self.layout.locate(idx)
-        causes = {
-            "hull_q": "hull motion: check the wave height/period and the BEM coefficients",
-            "hull_v": "hull motion: check the wave height/period and the BEM coefficients",
-            "leg_x": "leg structure: a contact spring too stiff for the tolerances, or the seabed curves",
-            "leg_v": "leg structure: a contact spring too stiff for the tolerances, or the seabed curves",
-            "pinion_angle": "rack-pinion mesh or gearbox (meshStiffness, gearboxStiffness, backlash)",
-            "pinion_speed": "rack-pinion mesh or gearbox (meshStiffness, gearboxStiffness, backlash)",
-            "rotor_angle": "drive: machine torque or control gains (speedKp/Ki, torqueLimitRatio)",
-            "rotor_speed": "drive: machine torque or control gains (speedKp/Ki, torqueLimitRatio)",
-            "flux_s_ab": "machine electrics: voltage/flux control (law, samplingFrequency, fluxBandRatio)",
-            "flux_r_ab": "machine electrics: voltage/flux control (law, samplingFrequency, fluxBandRatio)",
-        }
         where = f"{name}[{k}]"
         leg_k = self.layout.leg_of(name, k)
         if self.layout.n_legs > 1 and leg_k is not None:
             where += f" (leg {leg_k})"
         n_levels = self.model.jacking_params.n_levels
         if name in ("pinion_angle", "pinion_speed", "rotor_angle", "rotor_speed"):
-            where += f" ({_machine_label(k, n_levels)})"
-        if name in ("flux_s_ab", "flux_r_ab"):
-            where += f" ({_machine_label(k // 2, n_levels)})"
-        return f"{what} state at t = {t:.6f} s in {where}; likely cause: {causes[name]}"
+            where += f" ({_machine_label(k, n_levels)}{size_text})"
+        elif name in ("flux_s_ab", "flux_r_ab"):
+            where += f" ({_machine_label(k // 2, n_levels)}{size_text})"
+        elif size_text:
+            where += f" ({size_text[2:]})"
+        cause = self._CAUSES.get(name, "see the model of this block")
+        return f"{what} state at t = {t:.6f} s in {where}; likely cause: {cause}"
 
     # ------------------------------------------------------------------ drivers
     def _sample_command(self, t_k, y, omega_m=None):
@@ -658,8 +739,13 @@ class Simulation:
         def in_window(t):
             return any(a <= t <= b_ for a, b_ in windows)
 
-        # drive protection and the jack-house check at every output sample, after emitting it
+        # drive protection and the jack-house check at every controller sample and accepted step
+        # (`protection.trip_at_sample`, `trip_at_step`, into `trip_record`) and at every
+        # output sample (`protection.check_output`); the run stops after emitting the sample
         limits = protection.limits_from_config(cfg, self.model, self.layout)
+        o = self.P.offset
+        self.trip_args = protection.trip_args(limits, o.rotor_speed, o.pinion_angle, n_m)
+        self.trip_record = protection.new_trip_record()
 
         def emit(kk, yy, cmd):
             nonlocal switch_count, last_out
@@ -671,7 +757,8 @@ class Simulation:
             on_output(t, out)
             switch_count = np.zeros(n_m)
             last_out = kk
-            trip = protection.check_output(t, out, limits)
+            trip = (protection.trip_from_record(self.trip_record, limits, self.layout.n_p)
+                    or protection.check_output(t, out, limits))
             if trip is not None:
                 raise DriveTrip(trip)
 
@@ -699,6 +786,9 @@ class Simulation:
                         _add_sample_energy(energy, np.ascontiguousarray(command.u0_s_ab, dtype=float),
                                            self._stator_currents(y), self.T_s)
                     y, history, h, _ = self.step_rk45(tj, y, command, history, h)
+                    if self.trip_record[protection.REC_KIND] >= 0:
+                        n_next = j + 1  # stop at the end of the tripping sample
+                        break
                 k += n_next
             else:
                 n_win = max(1, min(n_next, int(round(FAST_WINDOW * self.f_s))))
@@ -706,10 +796,12 @@ class Simulation:
                 while done < n_next:
                     m_win = min(n_win, n_next - done)
                     kk = k + done
-                    y, history, h, command = self._fast_window(kk, m_win, y, history, h, command,
-                                                               switch_count, energy)
-                    done += m_win
-                k += n_next
+                    y, history, h, command, m_done = self._fast_window(kk, m_win, y, history, h, command,
+                                                                       switch_count, energy)
+                    done += m_done
+                    if self.trip_record[protection.REC_KIND] >= 0:
+                        break  # stop at the tripping sample (machines) or the window's end
+                k += done
             if not np.all(np.isfinite(y)):
                 raise SimulationError(self.diagnose(k * self.T_s, y))
             emit(k, y, command)
@@ -719,7 +811,9 @@ class Simulation:
         return y
 
     def _fast_window(self, k0, m, y, history, h, command, switch_count, energy):
-        """Fast path over m samples from sample k0 (module docstring)."""
+        """Fast path over m samples from sample k0 (module docstring); fewer when a machine
+        trips (`_window_electrics`).  Returns the state, history, step, last command and the
+        samples done."""
         P, lay = self.P, self.layout
         b = lay.blocks
         n_mech = lay.n_mech
@@ -740,7 +834,8 @@ class Simulation:
                 y_m, lam_s, lam_r, t0, m, T_s, history, P, self._loop_args, self.v_dc, switch_count,
                 energy, held, f64(c0.u0_s_ab) if held else np.zeros((n_p, 2)),
                 f64(c0.omega_u) if held else np.zeros(n_p), f64(c0.omega_e) if held else np.zeros(n_p),
-                f64(c0.n_switched) if held else np.zeros(n_p), self.extremes)
+                f64(c0.n_switched) if held else np.zeros(n_p), self.extremes, self.trip_args, self.trip_record)
+            m = tau.shape[0] - 1  # the samples done (a machine trip ends the window at its sample)
             self.controller.advance_clock(t0 + (m - 1) * T_s)
             command = _LastCommand(omega_e=omega_e, leg_speed_setpoint=v_leg)
         # the mechanics see the window's torque as a straight line (least squares through the
@@ -752,7 +847,7 @@ class Simulation:
                                                        min(h, m * T_s) if h > 0 else m * T_s,
                                                        self.cfg.simulation.rtol, self.cfg.simulation.atol,
                                                        self.cfg.simulation.min_step, P, self.monitors,
-                                                       self.extremes)
+                                                       self.extremes, self.trip_args, self.trip_record)
         y_new = np.concatenate((y_m, lam_s.ravel(), lam_r.ravel()))
         t_fail = t0 + m * T_s
         if status == 1:
@@ -760,7 +855,7 @@ class Simulation:
                                   f"in [{t0:.6f}, {t_fail:.6f}] s; {self.diagnose(t0, y_new)}")
         if status == 2 or not np.all(np.isfinite(y_new)):
             raise SimulationError(self.diagnose(t0, y_new))
-        return y_new, history, h, command
+        return y_new, history, h, command, m
 
 
 _LastCommand = namedtuple("_LastCommand", ["omega_e", "leg_speed_setpoint"])

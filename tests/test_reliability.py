@@ -196,12 +196,81 @@ def test_forced_overcurrent_trips_the_run(model, tmp_path):
         check_cf(ds.load())  # the solver's results.nc follows CF-1.10 (tests/test_results_cf.py)
 
 
+def test_trip_is_at_the_controller_sample_of_the_first_exceedance(model, tmp_path):
+    # Reference: salacia.extremes — the exact peak of the stator current over every controller
+    # sample, with its time.  A first run (no trip) gives the peak P at t_P over 2 s (the V/Hz
+    # start's current peak, 438 A at 1.38 s, measured); a second,
+    # identical up to its trip, has the overcurrent limit at P (1 − 1e-9): only the peak sample
+    # exceeds it, so its first exceedance is t_P.  The trip is checked at every controller
+    # sample (protection.trip_at_sample): it is at t_P (at most one sample, 0.5 ms, off), not at
+    # the next output sample (up to 1/20 s later), and that sample is the last in results.nc.
+    base = {**FAST, "simulation.duration": "2.0"}
+    ref = runner.run_simulation(load_config(CONFIG, base), run_id="ref", output_dir=tmp_path, progress=False,
+                                model=model)
+    assert ref.complete
+    peaks = json.loads((tmp_path / "ref" / "summary.json").read_text())
+    i_peak, t_peak = peaks["peak_stator_current_A"], peaks["peak_stator_current_A_at_s"]
+    assert 0.1 < t_peak < 1.9  # inside the run: the trip is not at its end
+    ratio = float(i_peak * (1.0 - 1e-9) / (np.sqrt(2.0) * 98.0))
+    cfg = load_config(CONFIG, {**base, "protection.overcurrentRatio": repr(ratio)})
+    res = runner.run_simulation(cfg, run_id="trip", output_dir=tmp_path, progress=False, model=model)
+    assert res.outcome == "tripped"
+    trip = json.loads((tmp_path / "trip" / "summary.json").read_text())["trip"]
+    T_s = 1.0 / 2000.0
+    assert trip["kind"] == "overcurrent" and abs(trip["t_s"] - t_peak) <= T_s, (trip, t_peak)
+    assert trip["value"] == pytest.approx(i_peak, rel=1e-9)
+    print(f"first exceedance t_P = {t_peak:.6f} s, trip at {trip['t_s']:.6f} s, {i_peak:.2f} A; next output "
+          f"sample {0.05 * np.ceil(t_peak / 0.05 - 1e-9):.2f} s")
+    with xr.open_dataset(tmp_path / "trip" / "results.nc") as ds:
+        assert float(ds.time[-1]) == pytest.approx(trip["t_s"], abs=1e-12)
+        i_last = np.hypot(ds.stator_current_ab[-1, :, 0], ds.stator_current_ab[-1, :, 1])
+        assert float(i_last.max()) == pytest.approx(trip["value"], rel=1e-9)
+
+
+def test_trip_record_names_the_first_sample_and_worst_machine():
+    # protection.trip_at_sample / trip_at_step on hand-made samples (the compiled kernels
+    # called from Python): the first exceedance is kept, later ones do not overwrite it
+    from types import SimpleNamespace
+
+    house = SimpleNamespace(pinion_z0=np.array([1.0, 2.0]), guide_z0=np.array([1.5]),
+                            pinion_chord=np.array([0, 1]), guide_chord=np.array([2]))
+    jp = SimpleNamespace(r_pinion=0.5)
+    chord_node_z = np.tile(np.linspace(0.0, 3.0, 4), (3, 1))
+    lim = protection.ProtectionLimits(693.0, 235.6, 1202.0, "i", "w", "tau", n_levels=1,
+                                      jack_houses=((slice(6, 8), house, jp, chord_node_z),))
+    args = protection.trip_args(lim, rotor_speed_at=10, pinion_angle_at=6, n_p=2)
+    rec = protection.new_trip_record()
+    i_s = np.array([[100.0, 0.0], [0.0, 100.0]])
+    assert not protection.trip_at_sample(0.1, i_s, np.array([10.0, 10.0]), args, rec)
+    i_s[1] = [600.0, 450.0]  # 750 A
+    assert protection.trip_at_sample(0.2, i_s, np.array([2000.0, 10.0]), args, rec)
+    assert protection.trip_at_sample(0.3, i_s * 2, np.array([10.0, 10.0]), args, rec)  # kept: the first
+    trip = protection.trip_from_record(rec, lim)
+    assert (trip.kind, trip.t, trip.machine) == ("overcurrent", 0.2, 1) and trip.value == pytest.approx(750.0)
+    assert trip.message.startswith("overcurrent trip at t = 0.200000 s: machine 1 (chord A, level 0, side 1)")
+    # the rack end at an accepted step: pinion 1 at s = 2 + 0.5 θ beyond the chord's top node 3 m
+    y = np.zeros(12)
+    y[6:8] = [0.0, 2.5]  # s = 1.0, 3.25 m; guide point at 1.5 + 0.5 × 1.25
+    rec = protection.new_trip_record()
+    assert protection.trip_at_step(0.7, y, args, rec)
+    trip = protection.trip_from_record(rec, lim)
+    assert (trip.kind, trip.t, trip.value) == ("jack_house", 0.7, pytest.approx(0.25))
+    assert "pinion 1 (chord B) meshes material coordinate s=3.2500 m" in trip.message
+    y[6:8], y[10] = 0.0, -300.0  # inside the chords; rotor 0 over 235.6 rad/s
+    rec = protection.new_trip_record()
+    assert protection.trip_at_step(0.8, y, args, rec)
+    assert protection.trip_from_record(rec, lim).kind == "overspeed"
+    y[6] = y[10] = np.nan  # non-finite: the integrator's own diagnosis, not a trip
+    assert not protection.trip_at_step(0.9, y, args, protection.new_trip_record())
+
+
 def test_leg_driven_past_the_rack_end_stops(tmp_path):
     # Reference: issue 16 item 3 — over 20 s the leg travelled 65 m past the end of the rack
     # with pinion_in_contact 18/18 (the jack-house check ran at build only).  Here the top
     # pinion level sits 15 mm below the chords' end (43.54 m above the keel at 35.345 m: the
     # chords end at 78.9 m); at 0.015 m/s it reaches the end after ≈ 1 s; the check at every
-    # output sample (20 Hz) stops the run within one sample of it.
+    # accepted mechanics step (protection.trip_at_step) gives the trip time, and the run stops
+    # at the end of that step's mechanical window (triton.FAST_WINDOW = 1 ms).
     res = _solver("--duration", "3", "--run-id", "rack", "--output-dir", str(tmp_path), "--no-progress",
                   *FAST_ARGS, "--set", "jacking.levelHeights=9,10.5,43.54", "--set",
                   "simulation.legHandlingVelocity=0.015", "--set", "simulation.setpointRampTime=0")
@@ -213,9 +282,59 @@ def test_leg_driven_past_the_rack_end_stops(tmp_path):
     t_trip = summary["trip"]["t_s"]
     assert 0.3 < t_trip < 2.0
     with xr.open_dataset(tmp_path / "rack" / "results.nc") as ds:
-        assert float(ds.time[-1]) == pytest.approx(t_trip)
-        # the leg went at most one output interval past the end: 15 mm + 0.015 m/s × 0.05 s + slack
-        assert float(ds.leg_extension[-1]) < 0.015 + 0.015 * 0.05 + 0.01
+        # the last sample: the end of the tripping step's window, at most 1 ms after it
+        assert 0.0 <= float(ds.time[-1]) - t_trip <= triton.FAST_WINDOW + 1e-12
+        # the leg went at most one window past the end: 15 mm + 0.015 m/s × 1 ms + slack
+        assert float(ds.leg_extension[-1]) < 0.015 + 0.015 * triton.FAST_WINDOW + 0.01
+
+
+# --------------------------------------------------------------------------- divergence diagnosis
+
+
+@pytest.fixture(scope="module")
+def sim(model):
+    return triton.Simulation(load_config(CONFIG, FAST), model, RunOptions())
+
+
+@pytest.mark.parametrize("block, entry, value, words", [
+    ("hull_v", 2, 1.0e3, ["hull_v[2]", "× its scale: √(g L_hull)", "likely cause: hull motion"]),
+    ("flux_s_ab", 10, 50.0, ["flux_s_ab[10] (machine 5: chord A, level 2, side 1;", "rated flux 1.04 Wb",
+                             "likely cause: machine electrics"]),
+    ("pinion_speed", 3, 5.0, ["pinion_speed[3] (machine 3: chord A, level 1, side 1;",
+                              "likely cause: rack-pinion mesh"]),
+])
+def test_diagnosis_blames_the_absurd_block_not_the_turning_rotor(sim, block, entry, value, words):
+    # Reference: issue 16 item 6 — the diagnosis blamed the largest |state|, usually a rotor
+    # angle, which grows without bound in normal operation.  At t = 1000 s the rotors have
+    # turned 9.3e4 rad (93 rad/s, the lowering speed: normal); one entry is absurd (hull heave
+    # speed 1 km/s, a stator flux of 50 Wb, a pinion at 5 rad/s = 100 × its synchronous speed):
+    # the largest |state| is still the rotor angle, the diagnosis names the absurd entry
+    t = 1000.0
+    y = sim.y0.copy()
+    b = sim.layout.blocks
+    y[b["rotor_angle"]] += 93.0 * t
+    y[b[block].start + entry] = value
+    assert sim.layout.locate(int(np.argmax(np.abs(y))))[0] == "rotor_angle"  # what the old rule blamed
+    message = sim.diagnose(t, y)
+    assert message.startswith(f"largest state at t = 1000.000000 s in {block}[{entry}] ("), message
+    for w in words:
+        assert w in message, (w, message)
+
+
+def test_diagnosis_of_a_sane_state_stays_within_its_scales(sim):
+    # the initial state at t = 0 and the rotors turned at the lowering speed after 1000 s: every
+    # entry within a few times its scale (the largest: the V/Hz boost's stator flux at
+    # standstill, 2.2 × rated); a non-finite entry is named as such
+    for t, turned in ((0.0, 0.0), (1000.0, 93.0 * 1000.0)):
+        y = sim.y0.copy()
+        y[sim.layout.blocks["rotor_angle"]] += turned
+        ref, scale, _ = sim.state_scales(t)
+        assert np.max(np.abs(y - ref) / scale) < 3.0
+        assert "rotor_angle" not in sim.diagnose(t, y)
+    y = sim.y0.copy()
+    y[sim.layout.blocks["leg_v"].start + 4] = np.nan
+    assert sim.diagnose(0.5, y).startswith("non-finite state at t = 0.500000 s in leg_v[4]; likely cause: "
+                                           "leg structure")
 
 
 # --------------------------------------------------------------------------- interrupts

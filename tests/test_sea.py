@@ -641,16 +641,20 @@ def _problems(overrides):
     return exc_info.value, {(section, key) for section, key, _, _ in exc_info.value.problems}
 
 
-NOT_COUPLED = "sea.model = jonswap is not yet coupled to the hull (issue 11 item 2)"
+NEEDS_CUMMINS = "an irregular sea needs [hull] hydrodynamics = cummins"
 
 
-def test_irregular_sea_is_refused_for_a_run_until_coupled():
+def test_irregular_sea_needs_the_cummins_hull():
+    """The frequency-domain hull (added mass and damping at one frequency) holds for one
+    regular wave only: an irregular sea with it is refused, with cummins accepted."""
     exc, found = _problems({"sea.model": "jonswap"})
     assert found == {("sea", "model")}
-    assert NOT_COUPLED in str(exc)
+    assert NEEDS_CUMMINS in str(exc)
     exc, found = _problems({"sea.model": "spectrum"})
     assert ("sea", "model") in found and ("sea", "spectrumFile") in found  # and the file is required
     assert default_config().with_overrides({"sea.model": "regular"}) == default_config()
+    cfg = default_config().with_overrides({"sea.model": "jonswap", "hull.hydrodynamics": "cummins"})
+    assert cfg.sea.model == "jonswap"
 
 
 @pytest.mark.parametrize("key, value", [
@@ -723,3 +727,27 @@ def test_load_time_warnings_repeat_period_and_band():
     with warnings.catch_warnings():  # the defaults: 2 pi/dw = 449 s > 300 s, band holds > 99 %
         warnings.simplefilter("error")
         _problems({"sea.model": "jonswap"})
+
+
+def test_sea_state_description_reports_the_configured_and_realised_sea():
+    """summary.json's ``sea``: the configured JONSWAP (γ from the DNV rule when the key is
+    0), the discretised Hs = 4 sqrt(m0) of the components, and the realised 4 std of the
+    record after the ramp — equal to the components' Hs within 3 % on a 1 h record of the
+    test seed (one record's spread, as the 3 h 2 % check above), None for a record under
+    two peak periods; a regular sea gives H and T."""
+    from dataclasses import replace
+
+    from salacia.sea import dnv_peak_enhancement, sea_state_description
+
+    cfg = replace(default_config(), sea=replace(default_config().sea, model="jonswap", significant_wave_height=1.5,
+                                                peak_period=8.0, n_components=2000))
+    irregular = IrregularSea.from_config(cfg)
+    t = np.arange(0.0, 3600.0, 0.5)
+    out = sea_state_description(cfg, t, irregular.elevation([0.0, 0.0], t))
+    assert out["model"] == "jonswap" and out["seed"] == cfg.sea.seed and out["n_components"] == 2000
+    assert out["peak_enhancement"] == dnv_peak_enhancement(1.5, 8.0)
+    assert out["discretised_hs_m"] == pytest.approx(irregular.significant_wave_height, rel=1e-12)
+    assert out["realised_hs_m"] == pytest.approx(out["discretised_hs_m"], rel=0.03)
+    assert sea_state_description(cfg, t[:10], np.zeros(10))["realised_hs_m"] is None
+    regular = sea_state_description(default_config())
+    assert regular == {"model": "regular", "mean_direction_deg": 30.0, "wave_height_m": 2.5, "wave_period_s": 8.0}

@@ -77,6 +77,41 @@ def test_bad_study_file_fails_before_any_case(tmp_path, capsys, body, key):
     assert not (tmp_path / "out").exists()  # nothing ran, nothing written
 
 
+@pytest.mark.parametrize("body, words", [
+    # DTC at 1 Hz (issue 16 item 3: ran to "complete": true with 6 700 A); its bound is 2025 Hz
+    ("[cases]\nok = sea.waveHeight=1.0\nslow = control.law=dtc | control.samplingFrequency=1\n",
+     ["case 'slow'", "[control] samplingFrequency = 1.0", "too low for DTC", "f_s >= 2025 Hz"]),
+    ("[grid]\ncontrol.samplingFrequency = 2000, 500\n",
+     ["case 'samplingFrequency=500'", "[control] samplingFrequency = 500.0", "too low for V/Hz"]),
+    ("[cases]\nfast = simulation.legHandlingVelocity=-0.1\n",
+     ["case 'fast'", "[simulation] legHandlingVelocity = -0.1", "v_max = r_p ω_n / n_g"]),
+])
+def test_study_case_refused_by_the_run_checks_fails_before_any_case(tmp_path, capsys, body, words):
+    # Reference: salacia.config.check_run, which solver.py applies before a run: a study case
+    # it would refuse stops the whole study up front, one line naming the case and key, rc 2
+    # (load_config alone accepts these values)
+    path = write_study(tmp_path, "bad", body)
+    rc = study_cli.main([str(path), "--output-dir", str(tmp_path / "out"), "--no-progress"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert len(err.splitlines()) == 1 and err.startswith("error: "), err
+    for w in words:
+        assert w in err, (w, err)
+    assert not (tmp_path / "out").exists()  # nothing ran, nothing written
+
+
+def test_grid_skips_a_combination_the_run_checks_refuse(tmp_path):
+    # dtc × 2 kHz is refused by check_run (DTC needs >= 2025 Hz) although each value runs in
+    # another case: with skipInvalidCombinations it is skipped like a config refusal
+    path = write_study(tmp_path, "g", "[grid]\ncontrol.law = vhz_closed, dtc\n"
+                                      "control.samplingFrequency = 2000, 25000\n")
+    path.write_text(path.read_text().replace("[study]\n", "[study]\nskipInvalidCombinations = true\n", 1))
+    s = st.load_study(path, output_root=tmp_path)
+    assert [c.name for c, _ in s.skipped] == ["law=dtc,samplingFrequency=2000"]
+    assert "too low for DTC" in s.skipped[0][1]
+    assert len(s.cases) == 3
+
+
 def test_cli_override_of_an_axis_and_bad_set_are_refused(tmp_path, capsys):
     path = write_study(tmp_path, "s", "[grid]\nsea.waveHeight = 1.0, 2.0\n")
     assert study_cli.main([str(path), "--set", "sea.waveHeight=3", "--output-dir", str(tmp_path)]) == 2

@@ -19,9 +19,12 @@ from tests._synthetic_run import write_synthetic_run
 
 DPI = 60  # small PNGs keep the test fast; size checks scale with it
 
-# every figure of issue 7 that the synthetic run (DTC control, all variables) must give
-#: every figure of a one-leg run (vessel_legs is drawn for several legs only)
-EXPECTED = {spec.name for spec in neptunus.FIGURES} - {"vessel_legs"}
+#: every figure of a one-leg regular-wave run with the frequency-domain hull (the synthetic
+#: run: DTC control, all variables); vessel_legs is drawn for several legs only, the sea and
+#: hull response spectra for irregular seas, radiation_fit for the Cummins hull
+#: (test_irregular_sea_figures)
+IRREGULAR_ONLY = {"sea_spectrum", "hull_response_spectra", "radiation_fit"}
+EXPECTED = {spec.name for spec in neptunus.FIGURES} - {"vessel_legs"} - IRREGULAR_ONLY
 
 
 @pytest.fixture(scope="module")
