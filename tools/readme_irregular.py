@@ -62,7 +62,6 @@ ROWS = [
      lambda s: f"{_num(s.get('peak_machine_torque_Nm'), 'N m', digits=0)} / {_num(s.get('peak_torque_over_breakdown'))}"),
     ("realised Hs at the hull centre (4σ after the ramp)",
      lambda s: _num((s.get("sea") or {}).get("realised_hs_m"), "m")),
-    ("simulated s per wall s (this machine)", lambda s: _num(s.get("simulated_per_wall"))),
 ]
 
 
