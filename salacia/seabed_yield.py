@@ -27,10 +27,17 @@ the load reference point (H_x M_y > 0, a leg pushed over).
   ``p_vertical``, ``v_vertical``, penetration [m], force [N]) at the plastic penetration
   w_p; linear interpolation, flat beyond both ends (`seabed.seabed_reaction` extrapolates
   linearly above the last point).
-* Elasticity: K = diag(K_V, K_H, K_H, K_M, K_M) of a rigid circular footing of diameter
-  D on an elastic half-space, K_V = 2GD/(1−ν), K_H = 16GD(1−ν)/(7−8ν),
-  K_M = GD³/(3(1−ν)) (ISO 19905-1 A.9.3 foundation stiffness = SNAME T&R 5-5A §5.5
-  eq. 5.5–5.7, `salacia.seabed_curves.elastic_stiffness`).
+* Elasticity: K = diag(K_V, K_H, K_H, K_M, K_M) of a rigid circular footing on an
+  elastic half-space with the equivalent diameter of the contact area D(w_p):
+  K_V = 2G D(w_p)/(1−ν), K_H = 16G D(w_p)(1−ν)/(7−8ν), K_M = G D(w_p)³/(3(1−ν))
+  (ISO 19905-1 A.9.3 foundation stiffness = SNAME T&R 5-5A §5.5 eq. 5.5–5.7,
+  `salacia.seabed_curves.elastic_stiffness`).  D(w_p) = D min(max(w_p, p_floor), h_cone)
+  /h_cone: the conical underside (height h_cone = R tanα) enters with the contact
+  diameter 2 w_p/tanα (`seabed_curves.bearing_geometry`'s B), full D beyond; the floor
+  p_floor (default: the curve's first step) keeps K > 0 at first touch.  V = K_V(w_p)
+  (w − w_p) holds at the returned w_p (exact vertical return); K_H, K_M are those of the
+  committed w_p inside a step and u_p, θ_p are re-expressed with the new ones on commit,
+  so the reaction is unchanged by a commit.
 * Flow: associated (Model B) with its vertical component truncated at zero:
   Δu_p = Δλ (max(∂f/∂V, 0), ∂f/∂H, ∂f/∂M).  On the dense side of the surface
   (v > v*) this is Model B's flow (penetration with sliding); on the loose side
@@ -142,34 +149,84 @@ def interp_clamped(p_axis, v_axis, p):
 
 
 @_jitable
-def _capacity_root(w, w_p, k_v, p_axis, v_axis, factor):
-    """V solving V = factor · V_c(w − V/K_V) with w − V/K_V >= w_p, exact on the curve.
+def _d_ratio(w_p, h_cone, p_floor):
+    """D(w_p)/D of the contact: min(max(w_p, p_floor), h_cone)/h_cone; 1 if h_cone <= 0.
 
-    With w_p' = w − V/K_V this is the vertical return: the elastic line
-    V = K_V (w − w_p') meets the hardening curve (factor 1: the tip V = V0) or the widest
-    section (factor v*).  φ(p) = K_V (w − p) − factor V_c(p) is piecewise linear; the
-    root is its first zero beyond w_p (the spudcan follows the curve; where the curve
-    softens faster than K_V, φ has several zeros and the first one disappears with a
-    jump: a snap-through).  If φ(w_p) <= 0 (trial below factor V0) returns factor V0.
+    The conical underside (tip on the axis, height h_cone = R tanα) has the contact
+    diameter D(w_p) = D w_p/h_cone while the cone enters, D beyond (`seabed_curves.
+    bearing_geometry`'s B); ``p_floor`` is the penetration of the floor diameter.
+    """
+    if h_cone <= 0.0:
+        return 1.0
+    return min(max(w_p, p_floor), h_cone) / h_cone
+
+
+@_jitable
+def _kv_piece(p, k_v, h_cone, p_floor, right=False):
+    """(a, b, start, end) of K_V(p) = a + b p on the piece holding p from the left
+    (start < p <= end; ``right``: start <= p < end): the floor, the cone (K_V ∝ p) or
+    the full diameter."""
+    if h_cone <= 0.0:
+        return k_v, 0.0, -math.inf, math.inf
+    if p < p_floor or (p == p_floor and not right):
+        return k_v * p_floor / h_cone, 0.0, -math.inf, p_floor
+    if p < h_cone or (p == h_cone and not right):
+        return 0.0, k_v / h_cone, p_floor, h_cone
+    return k_v, 0.0, h_cone, math.inf
+
+
+@_jitable
+def _capacity_root(w, w_p, k_v, h_cone, p_floor, p_axis, v_axis, factor):
+    """(V, p): the first p >= w_p with K_V(p) (w − p) = factor · V_c(p), V = K_V(p)(w − p).
+
+    The vertical return: the elastic relation V = K_V(w_p') (w − w_p') at the returned
+    plastic penetration w_p' (K_V of the contact diameter D(w_p'), `_d_ratio`) meets the
+    hardening curve (factor 1: the tip V = V0) or the widest section (factor v*).
+    φ(p) = K_V(p) (w − p) − factor V_c(p) is piecewise quadratic (linear where K_V is
+    constant), exact on the curve; the root is its first zero beyond w_p (the spudcan
+    follows the curve; where the curve softens faster than K_V, φ has several zeros and
+    the first one disappears with a jump: a snap-through).  If φ(w_p) <= 0 (trial below
+    factor V0) returns (factor V0(w_p), w_p).
     """
     n = p_axis.shape[0]
-    phi = k_v * (w - w_p) - factor * interp_clamped(p_axis, v_axis, w_p)
-    if phi <= 0.0:
-        return factor * interp_clamped(p_axis, v_axis, w_p)
-    # segment k holds w_p: p_axis[k] <= w_p < p_axis[k + 1] (k = -1 below, n - 1 beyond)
-    k = np.searchsorted(p_axis, w_p, side="right") - 1
-    while k < n - 1:
-        if k >= 0:
-            p_end = p_axis[k + 1]
-            if k_v * (w - p_end) - factor * v_axis[k + 1] <= 0.0:
-                # first sign change: φ decreases in this segment, K_V + factor slope > 0
-                slope = (v_axis[k + 1] - v_axis[k]) / (p_end - p_axis[k])
-                p = (k_v * w - factor * v_axis[k] + factor * slope * p_axis[k]) / (k_v + factor * slope)
-                return max(k_v * (w - p), 0.0)
-        elif k_v * (w - p_axis[0]) - factor * v_axis[0] <= 0.0:
-            return max(factor * v_axis[0], 0.0)   # in the flat part below the axis
-        k += 1
-    return factor * v_axis[n - 1]                  # in the flat part beyond the axis
+    v_w = factor * interp_clamped(p_axis, v_axis, w_p)
+    a, b, _, k_end = _kv_piece(w_p, k_v, h_cone, p_floor)
+    if (a + b * w_p) * (w - w_p) - v_w <= 0.0:
+        return v_w, w_p
+    p0 = w_p
+    while True:
+        # the piece (p0, p1] where K_V and V_c are both linear
+        a, b, _, k_end = _kv_piece(p0, k_v, h_cone, p_floor, True)
+        k = np.searchsorted(p_axis, p0, side="right") - 1   # p_axis[k] <= p0 < p_axis[k + 1]
+        if k < 0:
+            c_end, v_k, s, p_k = p_axis[0], factor * v_axis[0], 0.0, 0.0
+        elif k >= n - 1:
+            c_end, v_k, s, p_k = math.inf, factor * v_axis[n - 1], 0.0, 0.0
+        else:
+            c_end = p_axis[k + 1]
+            s = factor * (v_axis[k + 1] - v_axis[k]) / (c_end - p_axis[k])
+            v_k, p_k = factor * v_axis[k], p_axis[k]
+        p1 = min(k_end, c_end)
+        if p1 == math.inf or (a + b * p1) * (w - p1) - (v_k + s * (p1 - p_k)) <= 0.0:
+            # first sign change in (p0, p1]: φ = −b p² + (b w − a − s) p + a w − v_k + s p_k,
+            # concave, so the larger root (b = 0: the linear one)
+            qa = -b
+            qb = b * w - a - s
+            qc = a * w - v_k + s * p_k
+            if qa == 0.0:
+                p = -qc / qb
+            else:
+                disc = math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))
+                qq = -0.5 * (qb + math.copysign(disc, qb))
+                r1 = qq / qa
+                r2 = qc / qq if qq != 0.0 else r1
+                p = max(r1, r2)
+            if p1 < math.inf:
+                p = min(max(p, p0), p1)
+            else:
+                p = max(p, p0)
+            return max((a + b * p) * (w - p), 0.0), p
+        p0 = p1
 
 
 @_jitable
@@ -239,49 +296,53 @@ def _segment_left(p_axis, v_axis, p):
 
 
 @_jitable
-def _dense_mu(delta, v_lo, d_tr, p_lo, seg_p, seg_s, p_v, v_v, k_v, beta1, beta2, b12):
-    """Dense side at V = V_lo + δ: (status, ρ, μ); status 0 inside (V_lo, V0), 1 at or
-    above the tip, 2 at or below the widest section.
+def _dense_mu(x, e_lo, x_tr, p_lo, seg_p, num_a, num_b, p_v, v_v, k_v, h_cone, p_floor, beta1,
+              beta2, b12):
+    """Dense side at w_p = p_lo − x: (status, ρ, μ, V); status 0 inside (V_lo, V0), 1 at
+    or above the tip, 2 at or below the widest section.
 
-    w_p = p_lo − δ/K_V, V0 = V_c(w_p); vertical flow Δw_p = μ ρ² κ with
-    κ = β2/(V0 − V) − β1/V = (β1 + β2)(V − v* V0)/(V (V0 − V)) > 0; Δw_p = (d_tr − δ)/K_V.
-    V − v* V0 = δ (1 + v* slope/K_V) on the curve piece of V_lo (no cancellation near
-    the widest section, where δ is tiny).
+    V = K_V(w_p) (w − w_p) = K_V(w_p) (e_lo + x), e_lo = w − p_lo, V0 = V_c(w_p); vertical
+    flow Δw_p = x_tr − x = μ ρ² κ (x_tr = p_lo − w_p of the committed history; x and the
+    differences kept apart from p_lo, which would absorb a tiny x) with
+    κ = β2/(V0 − V) − β1/V = (β1 + β2)(V − v* V0)/(V (V0 − V)) > 0.  On the piece of p_lo
+    (from ``seg_p`` up) V − v* V0 = φ(p_lo − x) = x (num_a − num_b x) exactly (φ is
+    quadratic there, φ(p_lo) = 0): no cancellation near the widest section, where x is tiny.
     """
-    v_load = v_lo + delta
-    p = p_lo - delta / k_v
+    p = p_lo - x
+    a, b, _, _ = _kv_piece(p, k_v, h_cone, p_floor)
+    v_load = (a + b * p) * (e_lo + x)
     v0 = interp_clamped(p_v, v_v, p)
     if v_load >= v0:
-        return 1, 0.0, 0.0
+        return 1, 0.0, 0.0, v_load
     v_star = beta1 / (beta1 + beta2)
     if p >= seg_p:
-        num = delta * (1.0 + v_star * seg_s / k_v)
+        num = x * (num_a - num_b * x)
     else:
         num = v_load - v_star * v0
     rho = _rho(v_load, v0, beta1, beta2, b12)
     if num <= 0.0 or rho <= 0.0:
-        return 2, rho, math.inf
+        return 2, rho, math.inf, v_load
     kappa = (beta1 + beta2) * num / (v_load * (v0 - v_load))
-    dw = (d_tr - delta) / k_v
+    dw = x_tr - x
     mu = dw / (rho * rho * kappa) if dw > 0.0 else 0.0
-    return 0, rho, mu
+    return 0, rho, mu, v_load
 
 
 @_jitable
-def _residual(mode, x, aux, v_lo, d_tr, p_lo, seg_p, seg_s, s1, s2, s3, s4, p_v, v_v, k_v,
-              c_h, c_m, ecc, beta1, beta2, b12):
+def _residual(mode, x, aux, e_lo, x_tr, p_lo, seg_p, num_a, num_b, s1, s2, s3, s4, p_v, v_v, k_v,
+              h_cone, p_floor, c_h, c_m, ecc, beta1, beta2, b12):
     """Bounded residual (√Q − ρ)/(√Q + ρ) ∈ [−1, 1] of the return map at unknown ``x``.
 
-    slide (mode 0): x = μ, ρ = ``aux`` fixed (V = V_trial).  dense (mode 1): x = δ,
-    V = V_lo + δ, μ from `_dense_mu`; ``aux`` is the value at the tip (V -> V0), −1 at
-    the widest section (κ -> 0, μ -> inf).
+    slide (mode 0): x = μ, ρ = ``aux`` fixed (V = V_trial).  dense (mode 1): x = p_lo − w_p,
+    μ from `_dense_mu`; ``aux`` is the value at the tip (V -> V0), −1 at the widest
+    section (x = 0: κ -> 0, μ -> inf).
     """
     if mode == _MODE_SLIDE:
         mu = x
         rho = aux
     else:
-        status, rho, mu = _dense_mu(x, v_lo, d_tr, p_lo, seg_p, seg_s, p_v, v_v, k_v, beta1,
-                                    beta2, b12)
+        status, rho, mu, _ = _dense_mu(x, e_lo, x_tr, p_lo, seg_p, num_a, num_b, p_v, v_v, k_v,
+                                       h_cone, p_floor, beta1, beta2, b12)
         if status == 1:
             return aux
         if status == 2:
@@ -292,8 +353,8 @@ def _residual(mode, x, aux, v_lo, d_tr, p_lo, seg_p, seg_s, s1, s2, s3, s4, p_v,
 
 
 @_jitable
-def _brent(mode, xa, xb, fa, fb, xtol, aux, v_lo, d_tr, p_lo, seg_p, seg_s, s1, s2, s3, s4,
-           p_v, v_v, k_v, c_h, c_m, ecc, beta1, beta2, b12):
+def _brent(mode, xa, xb, fa, fb, xtol, aux, e_lo, x_tr, p_lo, seg_p, num_a, num_b, s1, s2, s3, s4,
+           p_v, v_v, k_v, h_cone, p_floor, c_h, c_m, ecc, beta1, beta2, b12):
     """Root of `_residual` in [xa, xb] (fa, fb of opposite signs): Brent's method as in
     SciPy's ``brentq`` (inverse quadratic interpolation, bisection fallback), tolerance
     ``xtol`` + 1e-14 |x|, at most 100 evaluations."""
@@ -350,8 +411,8 @@ def _brent(mode, xa, xb, fa, fb, xtol, aux, v_lo, d_tr, p_lo, seg_p, seg_s, s1, 
             xcur += delta
         else:
             xcur -= delta
-        fcur = _residual(mode, xcur, aux, v_lo, d_tr, p_lo, seg_p, seg_s, s1, s2, s3, s4, p_v,
-                         v_v, k_v, c_h, c_m, ecc, beta1, beta2, b12)
+        fcur = _residual(mode, xcur, aux, e_lo, x_tr, p_lo, seg_p, num_a, num_b, s1, s2, s3, s4, p_v,
+                         v_v, k_v, h_cone, p_floor, c_h, c_m, ecc, beta1, beta2, b12)
     return xcur
 
 
@@ -376,7 +437,7 @@ def yield_function(v_load, h_x, h_y, m_x, m_y, v0, diameter, h0, m0, ecc, beta1,
 
 @_jitable
 def return_map(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diameter, h0, m0,
-               ecc, beta1, beta2):
+               ecc, beta1, beta2, h_cone, p_floor):
     """The return map shared by the reaction and the history update (plain-array kernel).
 
     Returns ``(V, Hx, Hy, Mx, My, w_p, u_px, u_py, θ_px, θ_py, state)``: the loads *on
@@ -385,9 +446,19 @@ def return_map(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diamet
     the `STATE_*` code.  Out of contact (``STATE_FREE``) the loads are 0 and the lateral
     plastic displacements follow the spudcan (u_p = u, θ_p = θ: no lateral memory
     across a lift-off).  Arguments as `yield_surface_reaction`.
+
+    Stiffness of the contact diameter D(w_p) (`_d_ratio`): vertically at the returned
+    w_p (V = K_V(w_p)(w − w_p) holds at every state, so the reaction is continuous
+    across a commit); laterally the trial and the return use K_H, K_M at the committed
+    w_p and the returned u_p, θ_p are expressed with those at the returned w_p (H, M
+    continuous across the commit; K_H, K_M lag one step behind the growth of D).
     """
     w_p = history[0]
-    v_tr = k_v * (w - w_p)
+    r_0 = _d_ratio(w_p, h_cone, p_floor)
+    k_h = k_h * r_0
+    k_m_full = k_m
+    k_m = k_m * r_0 ** 3
+    v_tr = k_v * r_0 * (w - w_p)
     if v_tr <= 0.0:   # (NaN falls through and propagates)
         return 0.0, 0.0, 0.0, 0.0, 0.0, w_p, u_x, u_y, th_x, th_y, STATE_FREE
     u_px, u_py, th_px, th_py = history[1], history[2], history[3], history[4]
@@ -407,8 +478,9 @@ def return_map(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diamet
     if v_tr < v0 and q_tr <= rho_tr:
         return (v_tr, h0 * s1, h0 * s2, l_m * s3, l_m * s4, w_p, u_px, u_py, th_px, th_py,
                 STATE_ELASTIC)
-    # V_lo: the widest section V = v* V0(w − V/K_V); V_trial <= V_lo <=> V_trial <= v* V0
-    v_lo = _capacity_root(w, w_p, k_v, p_v, v_v, v_star)
+    # V_lo: the widest section V = v* V0(p_lo), V = K_V(p_lo)(w − p_lo); V_trial <= V_lo <=>
+    # V_trial <= v* V0 where K_V(p)(w − p) falls with p (w − p < p on the cone: always here)
+    v_lo, p_lo = _capacity_root(w, w_p, k_v, h_cone, p_floor, p_v, v_v, v_star)
     if rho_tr > 0.0 and v_tr <= v_lo:
         # loose side: no vertical flow, V = V_trial, V0 fixed; secular equation in μ,
         # √Q(μ) <= √Q_trial/(1 + μ λ_min) brackets the root
@@ -416,26 +488,33 @@ def return_map(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diamet
         lam_min = c_h * c_m * (1.0 - ecc * ecc) / lam_max
         mu_hi = 2.0 * (q_tr / rho_tr - 1.0) / lam_min
         g_lo = (q_tr - rho_tr) / (q_tr + rho_tr)
-        g_hi = _residual(_MODE_SLIDE, mu_hi, rho_tr, 0.0, 0.0, 0.0, 0.0, 0.0, s1, s2, s3, s4,
-                         p_v, v_v, k_v, c_h, c_m, ecc, beta1, beta2, b12)
+        g_hi = _residual(_MODE_SLIDE, mu_hi, rho_tr, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s1, s2, s3,
+                         s4, p_v, v_v, k_v, h_cone, p_floor, c_h, c_m, ecc, beta1, beta2, b12)
         mu = _brent(_MODE_SLIDE, 0.0, mu_hi, g_lo, g_hi, 1e-16 * mu_hi, rho_tr, 0.0, 0.0, 0.0,
-                    0.0, 0.0, s1, s2, s3, s4, p_v, v_v, k_v, c_h, c_m, ecc, beta1, beta2, b12)
+                    0.0, 0.0, 0.0, s1, s2, s3, s4, p_v, v_v, k_v, h_cone, p_floor, c_h, c_m, ecc,
+                    beta1, beta2, b12)
         x1, x2, x3, x4 = _relax(mu, c_h, c_m, ecc, s1, s2, s3, s4)
         v_load = v_tr
         w_p_new = w_p
         state = STATE_SLIDE
     else:
-        # dense side: V = V_lo + δ in (V_lo, V_hi], V_hi the trial or the tip (V_top >= V_lo)
-        v_top = _capacity_root(w, w_p, k_v, p_v, v_v, 1.0)
-        p_lo = w - v_lo / k_v
+        # dense side: w_p = p_lo − x in [p_hi, p_lo), p_hi the trial's w_p or the tip's
+        # (p_top <= p_lo); x = 0 is the widest section
+        v_top, p_top = _capacity_root(w, w_p, k_v, h_cone, p_floor, p_v, v_v, 1.0)
+        # φ(p) = K_V(p)(w − p) − v* V_c(p) on the pieces just below p_lo (`_dense_mu`)
         seg_p, seg_s = _segment_left(p_v, v_v, p_lo)
-        d_tr = v_tr - v_lo
+        ka, kb, k_start, _ = _kv_piece(p_lo, k_v, h_cone, p_floor)
+        seg_p = max(seg_p, k_start)
+        e_lo = w - p_lo
+        x_tr = p_lo - w_p
+        num_a = ka + kb * p_lo + v_star * seg_s - kb * e_lo
         tip = False
-        at_top = v_top <= v_tr
+        at_top = v_tr >= v0
         if at_top:
             v_hi = v_top
+            p_hi = p_top
             # tip's normal cone (β2 = 1: a cone of slope β12; β2 < 1: smooth, only s = 0)
-            dw_top = (v_tr - v_top) / k_v
+            dw_top = p_top - w_p
             n_star = _tip_norm(c_h, c_m, ecc, s1, s2, s3, s4)
             if beta2 >= 1.0:
                 l_tip = b12 * beta2 * n_star
@@ -446,49 +525,57 @@ def return_map(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diamet
                 g_hi = 1.0
         else:
             v_hi = v_tr
+            p_hi = w_p
             g_hi = (q_tr - rho_tr) / (q_tr + rho_tr)
-        d_hi = v_hi - v_lo
+        x_hi = p_lo - p_hi
         g_tip = g_hi   # the residual's value at the tip
-        if not tip and at_top and d_hi > 2e-12 * v_top:
+        if not tip and at_top:
             # within 1e-12 V0 of the tip the section's radius is ~1e-12 V0: take the tip
             # (β2 < 1 puts the root there for small lateral trials, below rounding)
-            d_near = d_hi - 1e-12 * v_top
-            g_near = _residual(_MODE_DENSE, d_near, g_tip, v_lo, d_tr, p_lo, seg_p, seg_s, s1,
-                               s2, s3, s4, p_v, v_v, k_v, c_h, c_m, ecc, beta1, beta2, b12)
-            if g_near <= 0.0:
-                tip = True
-            else:
-                d_hi = d_near
-                g_hi = g_near
-        if tip or not d_hi > 0.0:
+            ka, kb, _, _ = _kv_piece(p_top, k_v, h_cone, p_floor)
+            x_tol = 1e-12 * v_top / (ka + kb * p_top)
+            if x_hi > 2.0 * x_tol:
+                x_near = x_hi - x_tol
+                g_near = _residual(_MODE_DENSE, x_near, g_tip, e_lo, x_tr, p_lo, seg_p, num_a, kb,
+                                   s1, s2, s3, s4, p_v, v_v, k_v, h_cone, p_floor, c_h, c_m, ecc,
+                                   beta1, beta2, b12)
+                if g_near <= 0.0:
+                    tip = True
+                else:
+                    x_hi = x_near
+                    g_hi = g_near
+        if tip or not x_hi > 0.0:
             v_load = v_hi
             x1, x2, x3, x4 = 0.0, 0.0, 0.0, 0.0
-            w_p_new = w - v_load / k_v
+            w_p_new = p_hi
             state = STATE_TIP
         else:
-            delta = _brent(_MODE_DENSE, 0.0, d_hi, -1.0, g_hi, 1e-15 * d_hi, g_tip, v_lo, d_tr,
-                           p_lo, seg_p, seg_s, s1, s2, s3, s4, p_v, v_v, k_v, c_h, c_m, ecc,
-                           beta1, beta2, b12)
-            status, rho, mu = _dense_mu(delta, v_lo, d_tr, p_lo, seg_p, seg_s, p_v, v_v, k_v,
-                                        beta1, beta2, b12)
+            x = _brent(_MODE_DENSE, 0.0, x_hi, -1.0, g_hi, 1e-15 * x_hi, g_tip, e_lo, x_tr, p_lo,
+                       seg_p, num_a, kb, s1, s2, s3, s4, p_v, v_v, k_v, h_cone, p_floor, c_h, c_m,
+                       ecc, beta1, beta2, b12)
+            status, rho, mu, v_load = _dense_mu(x, e_lo, x_tr, p_lo, seg_p, num_a, kb, p_v, v_v, k_v,
+                                                h_cone, p_floor, beta1, beta2, b12)
             if status == 1:
                 mu = math.inf   # converged onto the tip
             x1, x2, x3, x4 = _relax(mu, c_h, c_m, ecc, s1, s2, s3, s4)
-            v_load = v_lo + delta
-            w_p_new = p_lo - delta / k_v
+            w_p_new = p_lo - x
             state = STATE_PLASTIC
         w_p_new = max(w_p_new, w_p)   # Δw_p >= 0 (flow rule), exact to rounding
     h_x = h0 * x1
     h_y = h0 * x2
     m_x = l_m * x3
     m_y = l_m * x4
-    # plastic displacements from the elastic relation, so that F = K (u − u_p) exactly
+    # plastic displacements from the elastic relation at the returned w_p, so that
+    # F = K(w_p) (u − u_p) exactly when the history is committed
+    r_1 = _d_ratio(w_p_new, h_cone, p_floor)
+    k_h = k_h * (r_1 / r_0)
+    k_m = k_m_full * r_1 ** 3
     return (v_load, h_x, h_y, m_x, m_y, w_p_new, u_x - h_x / k_h, u_y - h_y / k_h,
             th_x - m_x / k_m, th_y - m_y / k_m, state)
 
 
 def yield_surface_reaction(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diameter,
-                           h0, m0, ecc, beta1, beta2):
+                           h0, m0, ecc, beta1, beta2, h_cone, p_floor):
     """Seabed reaction on the spudcan from the yield-surface model (pure; call in the RHS).
 
     Parameters
@@ -498,9 +585,13 @@ def yield_surface_reaction(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h,
     history : (6,) ``w_p, u_px, u_py, θ_px, θ_py, W_p`` (`initial_yield_history`,
               `update_yield_history`); not modified
     p_v, v_v : (n,) penetration axis [m] and vertical capacity V_c [N] (hardening law)
-    k_v, k_h, k_m : elastic stiffnesses [N/m, N/m, N m/rad]
-    diameter : contact diameter D = 2R [m]
+    k_v, k_h, k_m : elastic stiffnesses of the full diameter D [N/m, N/m, N m/rad]; the
+              kernel scales them to the contact diameter D(w_p) (× D(w_p)/D, × D(w_p)/D,
+              × (D(w_p)/D)³)
+    diameter : spudcan diameter D = 2R [m] (the surface's moment scale)
     h0, m0, ecc, beta1, beta2 : surface shape (`SURFACES`)
+    h_cone : height of the conical underside R tanα [m]; 0: flat, D(w_p) = D throughout
+    p_floor : penetration [m] of the floor diameter, D(w_p) = D max(w_p, p_floor)/h_cone
 
     Returns
     -------
@@ -510,12 +601,12 @@ def yield_surface_reaction(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h,
     out of contact.
     """
     out = return_map(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diameter, h0,
-                     m0, ecc, beta1, beta2)
+                     m0, ecc, beta1, beta2, h_cone, p_floor)
     return out[0], -out[1], -out[2], -out[3], -out[4]
 
 
 def update_yield_history(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diameter,
-                         h0, m0, ecc, beta1, beta2):
+                         h0, m0, ecc, beta1, beta2, h_cone, p_floor):
     """History after an accepted step (plain-array kernel; never inside the right-hand side).
 
     The return map of `yield_surface_reaction` committed: plastic displacements
@@ -526,7 +617,7 @@ def update_yield_history(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k
     """
     (v_load, h_x, h_y, m_x, m_y, w_p, u_px, u_py, th_px, th_py, _) = return_map(
         w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diameter, h0, m0, ecc, beta1,
-        beta2)
+        beta2, h_cone, p_floor)
     new = history.copy()
     new[YH_WP] = w_p
     new[YH_UPX] = u_px
@@ -566,7 +657,11 @@ class YieldSurfaceParams:
     ``p_vertical``, ``v_vertical``: the hardening curve V_c(w_p) [m, N];
     ``h0, m0, ecc, beta1, beta2``: the surface (`SURFACES`); ``diameter`` D [m];
     ``k_v, k_h, k_m`` = 2GD/(1−ν), 16GD(1−ν)/(7−8ν), GD³/(3(1−ν)) (ISO 19905-1 A.9.3 /
-    SNAME T&R 5-5A eq. 5.5–5.7) from ``shear_modulus`` G and ``poisson_ratio`` ν.
+    SNAME T&R 5-5A eq. 5.5–5.7) from ``shear_modulus`` G and ``poisson_ratio`` ν, of the
+    full diameter; the kernels use those of the contact diameter
+    D(w_p) = D min(max(w_p, p_floor), h_cone)/h_cone (`contact_diameter`, `stiffness`):
+    ``cone_height`` h_cone = R tanα of the conical underside [m] (0: a flat footing,
+    D(w_p) = D), ``p_floor`` [m] the penetration of the floor diameter (> 0 with a cone).
     """
 
     p_vertical: np.ndarray
@@ -583,6 +678,8 @@ class YieldSurfaceParams:
     k_v: float
     k_h: float
     k_m: float
+    cone_height: float = 0.0
+    p_floor: float = 0.0
 
     def __post_init__(self):
         p, v = self.p_vertical, self.v_vertical
@@ -602,9 +699,12 @@ class YieldSurfaceParams:
         _check("diameter", self.diameter, 0.0, None, lo_open=True, unit="m")
         _check("shear_modulus", self.shear_modulus, 0.0, None, lo_open=True, unit="Pa")
         _check("poisson_ratio", self.poisson_ratio, 0.0, 0.5, hi_open=True)
+        _check("cone_height", self.cone_height, 0.0, None, unit="m")
+        if self.cone_height > 0.0:
+            _check("p_floor", self.p_floor, 0.0, self.cone_height, lo_open=True, unit="m")
         # where the curve softens faster than K_V the vertical return snaps through
         slope = np.diff(v) / np.diff(p)
-        steep = np.flatnonzero(slope <= -self.k_v)
+        steep = np.flatnonzero(slope <= -self.stiffness(p[1:])[0])
         if steep.size:
             logger.info("seabed yield surface: the vertical curve softens faster than K_V = %.4g N/m "
                         "at p = %s m; the reaction snaps through there (punch-through)",
@@ -612,32 +712,43 @@ class YieldSurfaceParams:
 
     @classmethod
     def from_vertical_curve(cls, p_vertical, v_vertical, soil: str, shear_modulus: float,
-                            poisson_ratio: float, diameter: float,
-                            surface=None) -> "YieldSurfaceParams":
+                            poisson_ratio: float, diameter: float, surface=None,
+                            cone_height: float = 0.0,
+                            p_floor: float | None = None) -> "YieldSurfaceParams":
         """Parameters from a penetration curve V_c(p) [m, N] and the soil's G [Pa], ν, D [m].
 
         ``soil`` picks `SURFACES` (``sand`` Model C, ``clay`` Model B); ``surface``
-        = (h0, m0, e, β1, β2) overrides it.
+        = (h0, m0, e, β1, β2) overrides it.  ``cone_height`` R tanα [m] of a conical
+        underside (0: flat, full D from first contact); ``p_floor`` defaults to the
+        curve's first positive penetration (capped at the cone height): the floor
+        diameter D(p_floor) is the contact whose bearing the curve's first step is.
         """
         h0, m0, ecc, beta1, beta2 = _surface(soil, surface)
         _check("diameter", diameter, 0.0, None, lo_open=True, unit="m")
         _check("shear_modulus", shear_modulus, 0.0, None, lo_open=True, unit="Pa")
         _check("poisson_ratio", poisson_ratio, 0.0, 0.5, hi_open=True)
         k_v, k_h, k_m = (float(k) for k in elastic_stiffness(shear_modulus, poisson_ratio, diameter))
-        return cls(np.ascontiguousarray(p_vertical, dtype=float),
-                   np.ascontiguousarray(v_vertical, dtype=float), soil, h0, m0, ecc, beta1,
+        p_axis = np.ascontiguousarray(p_vertical, dtype=float)
+        cone_height = float(cone_height)
+        if p_floor is None:
+            positive = p_axis[p_axis > 0.0]
+            p_floor = min(float(positive[0]), cone_height) if positive.size and cone_height > 0.0 else 0.0
+        return cls(p_axis, np.ascontiguousarray(v_vertical, dtype=float), soil, h0, m0, ecc, beta1,
                    beta2, float(diameter), float(shear_modulus), float(poisson_ratio), k_v, k_h,
-                   k_m)
+                   k_m, cone_height, float(p_floor))
 
     @classmethod
     def from_curves(cls, curves: SeabedCurves, soil: str | None = None,
                     shear_modulus: float | None = None, poisson_ratio: float | None = None,
-                    diameter: float | None = None, surface=None) -> "YieldSurfaceParams":
+                    diameter: float | None = None, surface=None,
+                    cone_height: float | None = None) -> "YieldSurfaceParams":
         """Parameters from `SeabedCurves` (their V(p) is the hardening law).
 
         Defaults from the curves' header: G ``soil_shear_modulus``, ν
         ``soil_poisson_ratio``, D = 2 ``spudcan_radius_m``, soil from ``soil_kind``
-        (clay → clay; sand and sand_over_clay → sand, the layer the spudcan meets first).
+        (clay → clay; sand and sand_over_clay → sand, the layer the spudcan meets first),
+        cone height (D/2) tan ``spudcan_underside_angle_deg`` (the geometry the curves'
+        bearing diameter B(p) was generated with, `seabed_curves.bearing_geometry`).
         """
         meta = curves.metadata
 
@@ -652,7 +763,10 @@ class YieldSurfaceParams:
         g = float(head("soil_shear_modulus")) if shear_modulus is None else shear_modulus
         nu = float(head("soil_poisson_ratio")) if poisson_ratio is None else poisson_ratio
         d = 2.0 * float(head("spudcan_radius_m")) if diameter is None else diameter
-        return cls.from_vertical_curve(curves.p_vertical, curves.v_vertical, soil, g, nu, d, surface)
+        if cone_height is None:
+            cone_height = 0.5 * d * math.tan(math.radians(float(head("spudcan_underside_angle_deg"))))
+        return cls.from_vertical_curve(curves.p_vertical, curves.v_vertical, soil, g, nu, d, surface,
+                                       cone_height)
 
     @property
     def beta12(self) -> float:
@@ -665,7 +779,19 @@ class YieldSurfaceParams:
         """V/V0 of the widest section, β1/(β1 + β2)."""
         return self.beta1 / (self.beta1 + self.beta2)
 
+    def contact_diameter(self, w_p):
+        """D(w_p) [m]: the contact diameter at plastic penetration ``w_p`` [m] (array or float)."""
+        if self.cone_height <= 0.0:
+            return self.diameter * np.ones_like(np.asarray(w_p, dtype=float))
+        p = np.clip(np.asarray(w_p, dtype=float), self.p_floor, self.cone_height)
+        return self.diameter * p / self.cone_height
+
+    def stiffness(self, w_p):
+        """(K_V, K_H, K_M) of the contact diameter D(w_p) (SNAME 5-5A eq. 5.5–5.7)."""
+        r = self.contact_diameter(w_p) / self.diameter
+        return self.k_v * r, self.k_h * r, self.k_m * r ** 3
+
     def kernel_args(self) -> tuple:
         """The arguments of the kernels after ``history``, in order."""
         return (self.p_vertical, self.v_vertical, self.k_v, self.k_h, self.k_m, self.diameter,
-                self.h0, self.m0, self.ecc, self.beta1, self.beta2)
+                self.h0, self.m0, self.ecc, self.beta1, self.beta2, self.cone_height, self.p_floor)

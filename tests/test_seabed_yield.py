@@ -108,7 +108,9 @@ def test_params_from_shipped_curves():
     assert sand.k_m == pytest.approx(G * D**3 / (3 * (1 - NU)), rel=1e-15)
     assert (sand.h0, sand.m0, sand.ecc, sand.beta1, sand.beta2) == sy.SURFACES["sand"]
     assert (clay.h0, clay.m0, clay.ecc, clay.beta1, clay.beta2) == sy.SURFACES["clay"]
-    assert len(sand.kernel_args()) == 11
+    assert len(sand.kernel_args()) == 13
+    assert sand.cone_height == pytest.approx(8.0 * np.tan(np.radians(13.0)), rel=1e-15)
+    assert sand.p_floor == 0.05   # the curves' first step
     # β12 normalises the shape: max of β12 v^β1 (1 − v)^β2 is 1, at v* = β1/(β1 + β2)
     for p in (sand, clay):
         v = np.linspace(1e-6, 1 - 1e-6, 200001)
@@ -128,6 +130,103 @@ def test_params_from_shipped_curves():
         sy.YieldSurfaceParams.from_vertical_curve(P_FLAT, V_FLAT, "rock", G, NU, D)
     with pytest.raises(ValueError, match="increase"):
         sy.YieldSurfaceParams.from_vertical_curve([0.0, 1.0, 1.0], [0.0, 5e7, 1e6], "sand", G, NU, D)
+
+
+# --------------------------------------------------------------------------- contact diameter
+
+
+def test_stiffness_follows_contact_diameter_of_cone():
+    # Reference: ISO 19905-1 A.9.3 / SNAME 5-5A eq. 5.5-5.7 with the equivalent diameter of
+    # the contact area, D(w_p) = 2 w_p/tanα while the 13° cone enters (the bearing diameter
+    # B(p) of seabed_curves.bearing_geometry), floored at D(p_floor), p_floor = 0.05 m (the
+    # curves' first step), D = 16 m from h_cone = R tanα = 1.847 m on.  Closed-form values.
+    params = _shipped("medium_dense_sand")
+    tan_a = np.tan(np.radians(13.0))
+    h_cone = 8.0 * tan_a
+    for w_p, d_exact in ((0.0, 0.1 / tan_a), (0.03, 0.1 / tan_a), (0.5, 1.0 / tan_a),
+                         (1.2, 2.4 / tan_a), (h_cone, 16.0), (3.0, 16.0)):
+        assert params.contact_diameter(w_p) == pytest.approx(d_exact, rel=1e-14)
+        k_v, k_h, k_m = params.stiffness(w_p)
+        assert k_v == pytest.approx(2 * G * d_exact / (1 - NU), rel=1e-14)
+        assert k_h == pytest.approx(16 * G * d_exact * (1 - NU) / (7 - 8 * NU), rel=1e-14)
+        assert k_m == pytest.approx(G * d_exact**3 / (3 * (1 - NU)), rel=1e-14)
+    assert params.contact_diameter(0.0) == pytest.approx(0.43315, rel=1e-4)   # 2.7 % of D
+    # the kernel's elastic response after a vertical penetration to w_p: the tangent
+    # stiffnesses are those of D(w_p) (central differences inside the surface)
+    for w_end in (0.3, 1.0, 1.5, 2.5):
+        hist = sy.initial_yield_history()
+        for w in np.linspace(0.01, w_end, 60):
+            hist = _commit(params, hist, w)
+        w_p = hist[sy.YH_WP]
+        k_v, k_h, k_m = params.stiffness(w_p)
+        w0 = w_end - 0.3 * (w_end - w_p)      # unloaded to 70 % of V: inside the surface
+        eps_w, eps_u, eps_t = 1e-7, 1e-8, 1e-10
+        out = _map(params, hist, w0 + eps_w)
+        assert out[-1] == sy.STATE_ELASTIC
+        assert (out[0] - _map(params, hist, w0 - eps_w)[0]) / (2 * eps_w) == pytest.approx(k_v, rel=1e-6)
+        assert _map(params, hist, w0, eps_u)[1] / eps_u == pytest.approx(k_h, rel=1e-9)
+        assert _map(params, hist, w0, 0.0, eps_u)[2] / eps_u == pytest.approx(k_h, rel=1e-9)
+        assert _map(params, hist, w0, 0.0, 0.0, eps_t)[3] / eps_t == pytest.approx(k_m, rel=1e-9)
+        assert _map(params, hist, w0, 0.0, 0.0, 0.0, eps_t)[4] / eps_t == pytest.approx(k_m, rel=1e-9)
+    # a flat footing (cone_height 0, the default of from_vertical_curve): D throughout
+    flat = _flat("sand")
+    assert flat.contact_diameter(0.0) == D and flat.stiffness(5.0) == (flat.k_v, flat.k_h, flat.k_m)
+
+
+def test_stiffness_continuous_at_full_embedment():
+    # Reference: D(w_p) is continuous at w_p = h_cone (the cone's rim reaches the seabed),
+    # so are K_V, K_H, K_M and the virgin response w(V) = w_p + V/K_V(w_p), V = V_c(w_p):
+    # penetrating across h_cone in 0.1 mm steps, V and w − w_p change by O(step) only.
+    params = _shipped("medium_dense_sand")
+    h_cone = params.cone_height
+    below = np.array(params.stiffness(h_cone * (1 - 1e-12)))
+    above = np.array(params.stiffness(h_cone * (1 + 1e-12)))
+    np.testing.assert_allclose(below, above, rtol=3e-12)
+    np.testing.assert_allclose(above, (params.k_v, params.k_h, params.k_m), rtol=1e-15)
+    hist = sy.initial_yield_history()
+    for w in np.linspace(0.05, h_cone - 0.05, 80):
+        hist = _commit(params, hist, w)
+    ws = np.arange(h_cone - 0.05, h_cone + 0.5, 1e-4)
+    vs, wps = [], []
+    for w in ws:
+        out = _map(params, hist, w)
+        hist = _commit(params, hist, w)
+        assert out[-1] == sy.STATE_TIP
+        vs.append(out[0])
+        wps.append(hist[sy.YH_WP])
+    vs, wps = np.array(vs), np.array(wps)
+    assert wps[0] < h_cone < wps[-1]
+    k_v = params.stiffness(wps)[0]
+    np.testing.assert_allclose(ws - wps, vs / k_v, rtol=1e-9)   # the elastic relation holds
+    # no jump: each 0.1 mm step of w moves w_p by less than it and V by less than K_V of it
+    # (the curve's own kink at h_cone, where B stops growing, is all that is left)
+    dv, dwp = np.diff(vs), np.diff(wps)
+    assert dwp.min() > 0.0 and dwp.max() <= 1e-4 * (1 + 1e-9)
+    assert dv.min() > 0.0 and np.all(dv < k_v[1:] * 1e-4)
+
+
+def test_reaction_continuous_across_commit_on_cone():
+    # Reference: the history is a function of the state only through the return map, so
+    # the reaction at a state must not change when that state is committed (F = K(w_p)
+    # (u − u_p) at the committed w_p; K_H, K_M lag one step inside the return).  Combined
+    # loading on the cone (w_p ~ 0.6-1 m, D(w_p) ~ 5-9 m), plastic steps.
+    params = _shipped("medium_dense_sand")
+    args = params.kernel_args()
+    hist = sy.initial_yield_history()
+    for w in np.linspace(0.01, 0.6, 30):
+        hist = _commit(params, hist, w)
+    rng = np.random.default_rng(13)
+    states = set()
+    x = np.array([0.6, 0.0, 0.0, 0.0, 0.0])
+    for _ in range(60):
+        x = x + np.array([0.006, 2e-3, 2e-3, 2e-4, 2e-4]) * rng.uniform(-0.3, 1.0, 5)
+        f_before = np.array(sy.yield_surface_reaction(*x, hist, *args))
+        states.add(_map(params, hist, *x)[-1])
+        hist = _commit(params, hist, *x)
+        f_after = np.array(sy.yield_surface_reaction(*x, hist, *args))
+        np.testing.assert_allclose(f_after, f_before, rtol=1e-9, atol=1e-6 * abs(f_before[0]))
+    assert hist[sy.YH_WP] < params.cone_height
+    assert sy.STATE_PLASTIC in states or sy.STATE_SLIDE in states
 
 
 # --------------------------------------------------------------------------- vertical
@@ -150,7 +249,8 @@ def test_vertical_penetration_follows_curve(name):
             continue
         assert out[-1] == sy.STATE_TIP and out[1:5] == (0.0,) * 4
         assert out[0] == pytest.approx(np.interp(w_p, p_v, v_v), rel=1e-9, abs=1e-3)
-        assert w - w_p == pytest.approx(out[0] / params.k_v, rel=1e-9, abs=1e-15)
+        # K_V of the contact diameter at w_p (the cone, then the full D)
+        assert w - w_p == pytest.approx(out[0] / params.stiffness(w_p)[0], rel=1e-9, abs=1e-15)
     # the virgin curve is reached again only after the elastic reload: unload/reload is elastic
     v_top = out[0]
     for w in (w - 0.01, w - 0.02, w - 0.01, w):
@@ -355,7 +455,9 @@ def test_no_tension_and_lift_off():
     assert lifted[sy.YH_WP] == w_p and lifted[sy.YH_WORK] == hist[sy.YH_WORK]
     assert tuple(lifted[1:5]) == (0.5, -0.2, 0.02, -0.01)
     v, hx, hy, mx, my = sy.yield_surface_reaction(w_p + 0.001, 0.5, -0.2, 0.02, -0.01, lifted, *args)
-    assert v == pytest.approx(params.k_v * 0.001, rel=1e-12) and (hx, hy, mx, my) == (0.0,) * 4
+    assert w_p < params.cone_height   # on the cone: K_V of D(w_p) = D w_p/h_cone
+    assert v == pytest.approx(params.stiffness(w_p)[0] * 0.001, rel=1e-12)
+    assert (hx, hy, mx, my) == (0.0,) * 4
 
 
 @pytest.mark.parametrize("soil", ["clay", "sand"])

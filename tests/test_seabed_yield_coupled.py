@@ -1,6 +1,7 @@
 """The yield-surface seabed (`salacia.seabed_yield`) coupled into the vessel (issue 13
 item 1): the plant's spudcan reaction is the kernel's at the tip, and a preloaded leg
-standing on it follows the hardening law V = V_c(w_p), w = w_p + V/K_V."""
+standing on it follows the hardening law V = V_c(w_p), w = w_p + V/K_V(w_p) (K_V of the
+contact diameter D(w_p) of the conical underside)."""
 
 from __future__ import annotations
 
@@ -46,7 +47,7 @@ def test_plant_reaction_is_the_kernel_at_the_tip(standing_leg):
 
 def test_a_preloaded_leg_follows_the_hardening_law(standing_leg):
     """Push the hull down by 20 MN onto the standing leg: the seabed carries V with the
-    spudcan at w = w_p + V/K_V and V = V_c(w_p) (the virgin penetration curve) to 1e-6
+    spudcan at w = w_p + V/K_V(w_p) and V = V_c(w_p) (the virgin penetration curve) to 1e-6
     (the Newton tolerance on the accelerations); unloading to 15 MN is elastic: w_p stays."""
     _, model, sim = standing_leg
     ys = model.seabed_params.yield_surface
@@ -55,9 +56,11 @@ def test_a_preloaded_leg_follows_the_hardening_law(standing_leg):
     w_p = pre.history[0, YH_WP]
     assert V > 5e6
     np.testing.assert_allclose(V, np.interp(w_p, ys.p_vertical, ys.v_vertical), rtol=1e-6)
-    np.testing.assert_allclose(pre.penetration[0], w_p + V / ys.k_v, rtol=1e-6)
+    k_v = ys.stiffness(w_p)[0]   # K_V of the contact diameter D(w_p) (on the cone here)
+    assert w_p < ys.cone_height and k_v < ys.k_v
+    np.testing.assert_allclose(pre.penetration[0], w_p + V / k_v, rtol=1e-6)
     un = static_equilibrium(sim, [0, 0, -15e6, 0, 0, 0], y_start=pre.y, history=pre.history,
                             start_load=pre.hull_load)
     assert 0.0 < un.seabed_force[0, 2] < V
     assert un.history[0, YH_WP] == pytest.approx(w_p, rel=1e-12)
-    np.testing.assert_allclose(un.penetration[0], w_p + un.seabed_force[0, 2] / ys.k_v, rtol=1e-6)
+    np.testing.assert_allclose(un.penetration[0], w_p + un.seabed_force[0, 2] / k_v, rtol=1e-6)
