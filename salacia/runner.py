@@ -16,6 +16,7 @@ incomplete.  `RunResult.exit_code` is solver.py's exit status.
 
 from __future__ import annotations
 
+import functools
 import logging
 import logging.handlers
 import math
@@ -265,10 +266,12 @@ def _vessel_summary(t, d, model, extremes, complete: bool, tau_max: float) -> di
             "legs": legs_out}
 
 
+@functools.lru_cache(maxsize=4)
 def _radiation_fit_data(hull_model) -> tuple[dict, dict]:
     """results.nc's record of the Cummins fit (coords, static data): per retained pair the
     BEM's K(t) and B(w) and the realisation's, each over the BEM's max|.| (so that one
-    variable holds the pairs of different units), on 0..t_max and the BEM grid."""
+    variable holds the pairs of different units), on 0..t_max and the BEM grid.  Cached:
+    `_coords` and `_static_data` both ask for it."""
     from salacia import radiation
 
     rad = hull_model.radiation
