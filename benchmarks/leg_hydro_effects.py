@@ -6,7 +6,8 @@ first two leg frequencies and the integration's cost, with and without each opti
     .venv/bin/python benchmarks/leg_hydro_effects.py [--duration 100] [--variants NAME ...]
     .venv/bin/python benchmarks/leg_hydro_effects.py --speed [--duration 20] [--repeats 3]
 
-Every variant is the default config (`config.ini`: DTC 25 kHz, fast path, waves) with the
+Every variant is the default config (`config.ini`: DTC 25 kHz, fast path, waves) on the
+thesis' frequency-domain hull (`THESIS_HULL`, as the README's table was measured) with the
 overrides below, run for ``--duration`` simulated seconds (100 s: the first impact is at
 ≈ 54 s; a 300 s run per variant costs ≈ 4-5 min on this 2-core machine) with outputs at
 ``--rate`` (100 Hz).  From the outputs: first impact = first sample with penetration > 0;
@@ -37,6 +38,9 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
 M = {"leg.hydrodynamics": "morison"}
+#: the thesis' hull (added mass and damping at the wave frequency), not the Cummins default:
+#: the variants add issue 12's leg loads to the thesis model
+THESIS_HULL = {"hull.hydrodynamics": "frequency"}
 VARIANTS = {
     "thesis (all off)": {},
     "Morison members only": {**M, "leg.spudcanHydrodynamics": "none"},
@@ -56,7 +60,7 @@ def run_variant(name: str, duration: float, rate: float) -> dict:
     from salacia.geometrybuilder import build_model
     from salacia.triton import Simulation
 
-    over = {**VARIANTS[name], "output.rate": str(rate)}
+    over = {**THESIS_HULL, **VARIANTS[name], "output.rate": str(rate)}
     cfg = load_config(ROOT / "config.ini", over)
     t0 = time.perf_counter()
     model = build_model(cfg, bem_cache_dir=str(ROOT / cfg.hull.bem_cache_dir))
@@ -124,7 +128,7 @@ def _speed_case(morison: bool, duration: float) -> float:
     from salacia.geometrybuilder import build_model
     from salacia.triton import Simulation
 
-    cfg = load_config(ROOT / "config.ini", M if morison else {})
+    cfg = load_config(ROOT / "config.ini", {**THESIS_HULL, **(M if morison else {})})
     model = build_model(cfg, bem_cache_dir=str(ROOT / cfg.hull.bem_cache_dir))
     sim = Simulation(cfg, model=model)
     sim.run(0.01, lambda t, o: None)

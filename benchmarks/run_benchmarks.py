@@ -6,8 +6,9 @@
 Each case runs in its own process (so that its peak memory is its own): the static model
 is built (BEM from the cache), the integrator is warmed up on 0.01 s (numba compiles or
 loads its disk cache), then ``Simulation.run`` integrates ``duration`` simulated seconds
-of the default config (waves, lowering) with the case's control law, sampling frequency
-and integrator.  Reported: simulated seconds per wall second of the integration, the
+of the default config (waves, lowering) with the case's control law, sampling frequency,
+integrator and hull model (`CASES`: dtc-fast, vhz-fast and the rk45 cases on the thesis'
+frequency-domain hull, dtc-fast-cummins the default Cummins hull).  Reported: simulated seconds per wall second of the integration, the
 wall time of the build, and the process' peak resident memory.  The table is printed and
 written to benchmarks/results.md and results.json next to this file.
 """
@@ -26,15 +27,20 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
+#: the thesis' frequency-domain hull, pinned: these cases (and benchmarks/cummins_cost.py's
+#: baseline, compare_revisions.py against older revisions) measure the same model as before
+#: the Cummins hull became the default
+FREQUENCY_HULL = {"hull.hydrodynamics": "frequency"}
+
 CASES = {
     # name: (law, sampling frequency [Hz], integrator, config file[, overrides])
-    "dtc-fast": ("dtc", 25000.0, "fast", "config.ini"),
-    "vhz-fast": ("vhz_closed", 2000.0, "fast", "config.ini"),
-    "dtc-rk45": ("dtc", 25000.0, "rk45", "config.ini"),
-    "vhz-rk45": ("vhz_closed", 2000.0, "rk45", "config.ini"),
-    # the four-legged WTIV (issue 14): 4 legs, 72 machines
+    "dtc-fast": ("dtc", 25000.0, "fast", "config.ini", FREQUENCY_HULL),
+    "vhz-fast": ("vhz_closed", 2000.0, "fast", "config.ini", FREQUENCY_HULL),
+    "dtc-rk45": ("dtc", 25000.0, "rk45", "config.ini", FREQUENCY_HULL),
+    "vhz-rk45": ("vhz_closed", 2000.0, "rk45", "config.ini", FREQUENCY_HULL),
+    # the four-legged WTIV (issue 14): 4 legs, 72 machines (the example sets frequency)
     "dtc-fast-4legs": ("dtc", 25000.0, "fast", "examples/four_leg_wtiv.ini"),
-    # the hull's radiation memory (issue 11): the default case through the Cummins equation
+    # the hull's radiation memory (issue 11): the default case, through the Cummins equation
     "dtc-fast-cummins": ("dtc", 25000.0, "fast", "config.ini", {"hull.hydrodynamics": "cummins"}),
     # ... with three draught-dependent BEM sets (issue 11 item 3): 3 realisations' states
     "dtc-fast-cummins-draught": ("dtc", 25000.0, "fast", "config.ini",

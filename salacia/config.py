@@ -170,7 +170,7 @@ class HullConfig:
     mooring_period: float = param(25.0, "s", "T_moor (eq. 5.3)", lo=0.0, lo_open=True)
     panel_size: float = param(1.0, "m", "BEM panel size (convergence study: docs/hull-bem.md)", lo=0.05, hi=10.0)
     bem_cache_dir: str = param(".cache/bem", "-", "folder of cached BEM results (netCDF), outside git")
-    hydrodynamics: str = param("frequency", "-", "hull radiation: frequency (thesis: added mass and damping at the wave frequency; regular waves only) or cummins (A∞ plus the radiation memory of the BEM damping over radiationOmegaMax as state-space states; any sea; salacia/radiation.py, docs/hull-bem.md)", choices=("frequency", "cummins"))
+    hydrodynamics: str = param("cummins", "-", "hull radiation: cummins (A∞ plus the radiation memory of the BEM damping over radiationOmegaMax as state-space states; any sea; one BEM sweep per hull and draught, 2-3 min at 1 m panels, cached in bemCacheDir; salacia/radiation.py, docs/hull-bem.md) or frequency (the thesis: added mass and damping at the wave frequency; regular waves only)", choices=("frequency", "cummins"))
     radiation_omega_min: float = param(0.1, "rad/s", "lowest BEM frequency of the Cummins grid (B is taken linear to 0 below; finite depth: Capytaine's Green function fails below K d ~ 0.03, 0.05 rad/s at 40 m); also the lowest wave component of an irregular sea", lo=0.01, hi=1.0)
     radiation_omega_step: float = param(0.05, "rad/s", "BEM frequency step of the Cummins grid (radiationOmegaMin..radiationOmegaMax; the memory is resolved up to π/step s)", lo=0.005, hi=0.5)
     radiation_omega_max: float = param(2.0, "rad/s", "highest BEM frequency of the Cummins grid (above it B is continued as ω⁻³ and the hull feels no wave excitation; docs/hull-bem.md: 1 m panels are unreliable above ~2.4 rad/s); must exceed the JONSWAP peak", lo=0.5, hi=8.0)
@@ -286,9 +286,15 @@ class MachineConfig:
 class InverterConfig:
     """[inverter]: two-level voltage source inverters (design §9)."""
 
-    dc_voltage: float = param(560.0, "V", "DC-link voltage v_DC (ideal source)", lo=0.0, lo_open=True)
+    dc_voltage: float = param(560.0, "V", "DC-link voltage v_DC: the ideal source's voltage (dcLink = ideal) or the diode front end's no-load DC voltage V_0 (dcLink = chopper)", lo=0.0, lo_open=True)
     modulation: str = param("sinusoidal", "-", "V/Hz output: ideal sine (thesis) or sine-triangle carrier PWM", choices=("sinusoidal", "pwm"))
     carrier_frequency: float = param(5000.0, "Hz", "PWM carrier frequency", lo=1.0)
+    dc_link: str = param("ideal", "-", "the inverters' shared DC bus: ideal (thesis: a stiff source that takes the regenerated energy back) or chopper (diode front end, capacitor bank and brake chopper: the regenerated energy charges the bus and is burnt in the brake resistor; salacia/dclink.py)", choices=("ideal", "chopper"))
+    dc_capacitance_per_machine: float = param(2.0e-3, "F", "dcLink = chopper: bus capacitance per machine (the bus has every inverter's bank)", lo=0.0, hi=1.0, lo_open=True)
+    supply_droop_ratio: float = param(0.03, "-", "dcLink = chopper: DC voltage drop of the diode front end at the machines' rated input power / dcVoltage (sets its DC-side resistance)", lo=0.0, hi=0.5, lo_open=True, hi_open=True)
+    chopper_on_voltage: float = param(650.0, "V", "dcLink = chopper: bus voltage at which the brake chopper connects its resistor", lo=0.0, lo_open=True)
+    chopper_off_voltage: float = param(630.0, "V", "dcLink = chopper: bus voltage at which it disconnects it (hysteresis; dcVoltage < off < on)", lo=0.0, lo_open=True)
+    chopper_power_ratio: float = param(2.0, "-", "dcLink = chopper: the brake resistor's power at chopperOnVoltage / the machines' total rated power (2: the torque limit's 2 T_n at rated speed)", lo=0.0, hi=100.0, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -321,6 +327,7 @@ class ProtectionConfig:
     overspeed_ratio: float = param(1.5, "-", "trip when a rotor's |speed| exceeds this × the synchronous speed 4π·ratedFrequency/poles", lo=0.0, lo_open=True, hi=100.0)
     overtorque_ratio: float = param(1.2, "-", "trip when a machine's |electromagnetic torque| exceeds this × its breakdown torque at rated voltage and frequency", lo=0.0, lo_open=True, hi=100.0)
     jack_house_check: bool = param(True, "-", "stop when a pinion or guide contact leaves the chords' rack (rack end reached, leg out of the jack house)")
+    dc_overvoltage: float = param(800.0, "V", "trip when the inverters' shared DC bus exceeds this at a controller sample ([inverter] dcLink = chopper: an undersized brake chopper; 400 V drives trip at 800-850 V)", lo=0.0, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -521,6 +528,14 @@ def _cross_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
         p.append(("inverter", "modulation", cfg.inverter.modulation,
                   "carrier PWM of the V/Hz output is not yet coupled into the time integration "
                   "(salacia.inverter.pwm_segments exists); allowed here: sinusoidal"))
+    inv = cfg.inverter
+    if inv.dc_link == "chopper" and not inv.chopper_on_voltage < cfg.protection.dc_overvoltage:
+        p.append(("protection", "dcOvervoltage", cfg.protection.dc_overvoltage,
+                  f"allowed: above [inverter] chopperOnVoltage {inv.chopper_on_voltage:g} V (the chopper acts first)"))
+    if inv.dc_link == "chopper" and not inv.dc_voltage < inv.chopper_off_voltage < inv.chopper_on_voltage:
+        p.append(("inverter", "chopperOffVoltage", inv.chopper_off_voltage,
+                  f"allowed: between dcVoltage {inv.dc_voltage:g} V and chopperOnVoltage {inv.chopper_on_voltage:g} V "
+                  "(the chopper must not burn the supply's energy at no load)"))
     hull, sea = cfg.hull, cfg.sea
     draught = _draught(cfg)
     if draught is None:

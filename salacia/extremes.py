@@ -16,7 +16,13 @@ State of the tracker (`Extremes`, arrays updated in place by the compiled kernel
   ``COUNT_IN_CONTACT`` (1 while the spudcan penetrates);
 * ``event_t`` (n_legs, N_EVENT): start of the first and of the latest contact episode [s];
 * ``contact_state`` (n_legs, n_p) the pinions' contact state at the last step;
-* ``machine_peak`` (N_MACHINE_PEAK,) and ``machine_peak_t`` over all machines.
+* ``machine_peak`` (N_MACHINE_PEAK,) and ``machine_peak_t`` over all machines (and the
+  shared DC bus's voltage, `track_dc_link`);
+* ``work`` (n_legs, N_WORK): the drivetrain's mechanical losses [J], the gearbox tooth
+  friction (`jacking.gear_friction_torque`) and the machines' shaft loss torque
+  (`machine.shaft_loss_torque`), their power integrated by the trapezoid over the accepted
+  steps; ``work_prev`` (n_legs, 3) the last step's time and the two powers (time NaN
+  before the first step).
 
 Chord forces come from the leg coordinates by one precomputed matrix per leg
 (`LegMonitor`: N = A x, the small-displacement axial force of eq. 2.7 row 1 of every
@@ -34,15 +40,20 @@ import numba as nb
 import numpy as np
 
 from salacia import jacking, leg
+from salacia import machine
 from salacia.plant import leg_interface_forces, observed_leg_state, spudcan_reaction
 
 __all__ = ["Extremes", "LegMonitor", "leg_monitor", "new_extremes", "track_step", "track_machines",
            "summary_values", "PEAK_PENETRATION", "PEAK_SEABED_VERTICAL", "PEAK_SEABED_HORIZONTAL",
            "PEAK_SEABED_MOMENT", "PEAK_CHORD_TENSION", "PEAK_CHORD_COMPRESSION", "PEAK_PINION_FORCE",
            "PEAK_LEG_MOMENT_ROLL", "PEAK_LEG_MOMENT_PITCH", "PEAK_IMPACT_VELOCITY", "COUNT_IMPACTS", "COUNT_CONTACT_LOSSES",
-           "COUNT_IN_CONTACT", "EVENT_FIRST_IMPACT", "EVENT_LAST_IMPACT", "MACHINE_TORQUE", "MACHINE_CURRENT"]
+           "COUNT_IN_CONTACT", "EVENT_FIRST_IMPACT", "EVENT_LAST_IMPACT", "MACHINE_TORQUE", "MACHINE_CURRENT",
+           "MACHINE_DC_VOLTAGE", "WORK_GEAR_FRICTION", "WORK_SHAFT_LOSS", "track_dc_link"]
 
 _leg_moments_nb = nb.njit(cache=True)(jacking.leg_moment_kernel)
+_rack_slope_nb = nb.njit(cache=True)(jacking.rack_slope)
+_gear_friction_nb = nb.njit(cache=True)(jacking.gear_friction_torque)
+_shaft_loss_nb = nb.njit(cache=True)(machine.shaft_loss_torque)
 
 # per-leg peaks (n_legs, N_PEAK)
 PEAK_PENETRATION = 0        # spudcan tip below the seabed [m]
@@ -68,12 +79,17 @@ N_EVENT = 2
 # machine peaks, all machines (N_MACHINE_PEAK,)
 MACHINE_TORQUE = 0          # |electromagnetic torque| [N m]
 MACHINE_CURRENT = 1         # stator current space-vector amplitude (phase peak) [A]
-N_MACHINE_PEAK = 2
+MACHINE_DC_VOLTAGE = 2      # the shared DC bus's voltage [V] (`salacia.dclink`)
+N_MACHINE_PEAK = 3
+# per-leg mechanical losses (n_legs, N_WORK) [J]
+WORK_GEAR_FRICTION = 0
+WORK_SHAFT_LOSS = 1
+N_WORK = 2
 #: ``contact_state`` before the first step (pinion states are −1, 0, +1)
 _STATE_UNKNOWN = 2
 
 Extremes = namedtuple("Extremes", ["peak", "peak_t", "count", "event_t", "contact_state", "machine_peak",
-                                   "machine_peak_t"])
+                                   "machine_peak_t", "work", "work_prev"])
 Extremes.__doc__ = "The tracker's arrays (module docstring), updated in place."
 
 LegMonitor = namedtuple("LegMonitor", ["A_chord", "pinion_xy", "guide_dz"])
@@ -101,7 +117,8 @@ def new_extremes(n_legs: int, n_pinions: int) -> Extremes:
                     count=np.zeros((n_legs, N_COUNT), dtype=np.int64),
                     event_t=np.full((n_legs, N_EVENT), np.nan),
                     contact_state=np.full((n_legs, n_pinions), _STATE_UNKNOWN, dtype=np.int64),
-                    machine_peak=np.full(N_MACHINE_PEAK, -np.inf), machine_peak_t=np.full(N_MACHINE_PEAK, np.nan))
+                    machine_peak=np.full(N_MACHINE_PEAK, -np.inf), machine_peak_t=np.full(N_MACHINE_PEAK, np.nan),
+                    work=np.zeros((n_legs, N_WORK)), work_prev=np.full((n_legs, 3), np.nan))
 
 
 @nb.njit(cache=True)
@@ -154,6 +171,23 @@ def track_step(t, y, history, P, monitors, ext):
         m_j, m_g = _leg_moments_nb(F_rack, F_guide.reshape((-1, 2)), mon.pinion_xy, mon.guide_dz)
         _raise(ext, k, PEAK_LEG_MOMENT_ROLL, abs(m_j[0] + m_g[0]), t)
         _raise(ext, k, PEAK_LEG_MOMENT_PITCH, abs(m_j[1] + m_g[1]), t)
+        # mechanical losses: tooth friction on the pinions, the shaft loss torque on the rotors
+        # (the right-hand side's `plant._leg_rhs` terms), trapezoid since the last step
+        slope = _rack_slope_nb(q.reshape((lg.n_nodes, 6)), th_p, lg.iargs.chord_nodes, lg.iargs.chord_node_z,
+                               lg.iargs.pinion_chord, lg.iargs.pinion_z0, lg.iargs.r_p)
+        tau_fric = _gear_friction_nb(lg.r_pinion * (1.0 + slope) * F_rack, om_p, lg.eta_gear,
+                                     jacking.GEAR_FRICTION_SMOOTHING_SPEED)
+        om_r = y[o.rotor_speed + p0:o.rotor_speed + p0 + n_p]
+        tau_loss = _shaft_loss_nb(om_r, lg.tau_loss, machine.LOSS_SMOOTHING_SPEED)
+        p_gear = -np.sum(tau_fric * om_p)
+        p_shaft = -np.sum(tau_loss * om_r)
+        t_prev = ext.work_prev[k, 0]
+        if t_prev == t_prev and t > t_prev:  # not NaN: a step since the last one
+            ext.work[k, WORK_GEAR_FRICTION] += 0.5 * (t - t_prev) * (ext.work_prev[k, 1] + p_gear)
+            ext.work[k, WORK_SHAFT_LOSS] += 0.5 * (t - t_prev) * (ext.work_prev[k, 2] + p_shaft)
+        ext.work_prev[k, 0] = t
+        ext.work_prev[k, 1] = p_gear
+        ext.work_prev[k, 2] = p_shaft
         # contact losses: in contact before, not in the same contact now
         # (`jacking.count_contact_transitions`; the first step only records the state)
         for i in range(n_p):
@@ -175,6 +209,14 @@ def track_machines(t, i_s_ab, tau, ext):
     if i_max > ext.machine_peak[MACHINE_CURRENT]:
         ext.machine_peak[MACHINE_CURRENT] = i_max
         ext.machine_peak_t[MACHINE_CURRENT] = t
+
+
+@nb.njit(cache=True)
+def track_dc_link(t, v_dc, ext):
+    """Update the shared DC bus's peak voltage ``v_dc`` [V] at a controller sample ``t`` [s]."""
+    if v_dc > ext.machine_peak[MACHINE_DC_VOLTAGE]:
+        ext.machine_peak[MACHINE_DC_VOLTAGE] = v_dc
+        ext.machine_peak_t[MACHINE_DC_VOLTAGE] = t
 
 
 def _value(x) -> float | None:
@@ -225,4 +267,7 @@ def summary_values(ext: Extremes, k: int = 0, p_cr: float = math.inf, complete: 
     i_max = _value(ext.machine_peak[MACHINE_CURRENT])
     out["peak_stator_current_A"] = i_max
     out["peak_stator_current_A_at_s"] = _value(ext.machine_peak_t[MACHINE_CURRENT]) if i_max is not None else None
+    v_max = _value(ext.machine_peak[MACHINE_DC_VOLTAGE])
+    out["peak_dc_link_voltage_V"] = v_max
+    out["peak_dc_link_voltage_V_at_s"] = _value(ext.machine_peak_t[MACHINE_DC_VOLTAGE]) if v_max is not None else None
     return out

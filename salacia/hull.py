@@ -37,6 +37,7 @@ expect, after conjugation); `HullModel.f_hat` is in Salacia's.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
@@ -266,6 +267,17 @@ def box_mesh(length, width, draught, panel_size=DEFAULT_PANEL_SIZE):
     return cpt.mesh_parallelepiped(size=(length, width, draught), center=(0.0, 0.0, -0.5 * draught),
                                    resolution=res, missing_sides={"top"}, reflection_symmetry=True,
                                    name="hull")
+
+
+@functools.lru_cache(maxsize=64)
+def _lid_position(length, width, draught, panel_size, cog_z, g, omega_max, lid):
+    """z of the irregular-frequency lid of `box_hydrodynamics` (None: no lid): for ``lid =
+    "auto"`` one when omega_max > 0.8 x the body's first irregular frequency, at Capytaine's
+    ``lowest_lid_position`` for `LID_FREQUENCY_MARGIN` x omega_max.  Geometry only, so it is
+    kept per box (the mesh work is most of a cached model build)."""
+    body = _box_body(length, width, draught, panel_size, cog_z)
+    use_lid = (omega_max > 0.8 * body.first_irregular_frequency_estimate(g=g)) if lid == "auto" else bool(lid)
+    return float(body.mesh.lowest_lid_position(LID_FREQUENCY_MARGIN * omega_max, g=g)) if use_lid else None
 
 
 def _box_body(length, width, draught, panel_size, cog_z, lid_z=None):
@@ -520,13 +532,8 @@ def box_hydrodynamics(length, width, draught, water_depth, omega, heading_deg, r
         raise ValueError(f"cog_z = {cog_z!r} m: must be finite")
     directions = np.radians(headings)
 
-    body = _box_body(length, width, draught, panel, cog_z)
-    omega_irr = body.first_irregular_frequency_estimate(g=g)
-    use_lid = (omegas.max() > 0.8 * omega_irr) if lid == "auto" else bool(lid)
-    lid_z = float(body.mesh.lowest_lid_position(LID_FREQUENCY_MARGIN * omegas.max(), g=g)) if use_lid else None
-    if lid_z is not None:
-        body = _box_body(length, width, draught, panel, cog_z, lid_z)
-
+    lid_z = _lid_position(float(length), float(width), float(draught), panel, float(cog_z), float(g),
+                          float(omegas.max()), lid)
     resolution = box_resolution(length, width, draught, panel)
     inputs = _cache_inputs(length, width, draught, water_depth, omegas, directions, rho, g,
                            resolution, cog_z, lid_z)
@@ -536,6 +543,7 @@ def box_hydrodynamics(length, width, draught, water_depth, omega, heading_deg, r
         path = _cache_path(cache_dir, key)
         ds = _load_cached(path, inputs, key)
     if ds is None:
+        body = _box_body(length, width, draught, panel, cog_z, lid_z)
         t0 = time.perf_counter()
         cds = _solve_bem(body, omegas, directions, water_depth, rho, g)
         k_h = body.compute_hydrostatic_stiffness(rho=rho, g=g)
@@ -1168,10 +1176,42 @@ def excitation_headings(cfg) -> np.ndarray:
     return np.linspace(lo, hi, n)
 
 
-def _cummins_terms(cfg, draught_m, cog, cache_dir):
-    """A_inf, the radiation realisation, the sweep and its excitation table (HullModel fields)."""
+#: the radiation fits of this process, {inputs digest: (A_inf, realisation)}: a model build
+#: reads its sweep from the BEM cache in a second, but the Ogilvie A_inf and the state-space
+#: fit take 1-2 s more; every build of the same hull (the tests, a study's cases in one
+#: worker) reuses them.  Keyed on the exact sweep values and the fit's settings; arrays
+#: read-only.
+_RADIATION_FITS: dict = {}
+_RADIATION_FITS_MAX = 32
+
+
+def _radiation_fit(grid, a_w, b_w, max_order):
+    """(A_inf, `RadiationRealisation`) of one sweep: `consistent_added_mass_inf`, symmetrised,
+    and `fit_radiation` (ValueError as it raises), from `_RADIATION_FITS` when done before."""
+    import dataclasses
+
     from .radiation import consistent_added_mass_inf, fit_radiation
 
+    digest = hashlib.sha256()
+    for a in (grid, a_w, b_w):
+        digest.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    key = (digest.hexdigest(), grid.shape, a_w.shape, int(max_order), RADIATION_R2_MIN)
+    if key in _RADIATION_FITS:
+        return _RADIATION_FITS[key]
+    # the inertia the memory model needs: A_inf consistent with A(w), B(w) (Ogilvie); the
+    # BEM's omega = inf solve scatters ~1 % (Prony fit of the finite-depth Green function)
+    a_inf = consistent_added_mass_inf(grid, a_w, b_w)
+    a_inf = _readonly(0.5 * (a_inf + a_inf.T))  # reciprocity; the BEM asymmetry is mesh error (as M_h, C_h)
+    r = fit_radiation(grid, a_w, b_w, a_inf, max_order=max_order, r2_min=RADIATION_R2_MIN)
+    r = dataclasses.replace(r, a=_readonly(r.a), b=_readonly(r.b), c=_readonly(r.c))
+    if len(_RADIATION_FITS) >= _RADIATION_FITS_MAX:
+        _RADIATION_FITS.pop(next(iter(_RADIATION_FITS)))
+    _RADIATION_FITS[key] = (a_inf, r)
+    return a_inf, r
+
+
+def _cummins_terms(cfg, draught_m, cog, cache_dir):
+    """A_inf, the radiation realisation, the sweep and its excitation table (HullModel fields)."""
     sea, hc = cfg.sea, cfg.hull
     grid = radiation_grid(hc.radiation_omega_min, hc.radiation_omega_step, hc.radiation_omega_max)
     headings = excitation_headings(cfg)
@@ -1180,13 +1220,8 @@ def _cummins_terms(cfg, draught_m, cog, cache_dir):
     a_inf_bem = box_added_mass_infinity(hc.length, hc.width, draught_m, sea.water_depth, sea.water_density,
                                         sea.gravity, hc.panel_size, cog, height=hc.height, cache_dir=cache_dir)
     a_w, b_w = sweep["added_mass"].values, sweep["radiation_damping"].values
-    # the inertia the memory model needs: A_inf consistent with A(w), B(w) (Ogilvie); the
-    # BEM's omega = inf solve scatters ~1 % (Prony fit of the finite-depth Green function)
-    a_inf = consistent_added_mass_inf(grid, a_w, b_w)
-    a_inf = 0.5 * (a_inf + a_inf.T)  # reciprocity; the BEM asymmetry is mesh error (as M_h, C_h)
     try:
-        realisation = fit_radiation(grid, a_w, b_w, a_inf, max_order=hc.radiation_max_order,
-                                    r2_min=RADIATION_R2_MIN)
+        a_inf, realisation = _radiation_fit(grid, a_w, b_w, hc.radiation_max_order)
     except ValueError as exc:  # bad input, not a crash: name the key that bounds the fit
         from .config import ConfigError
 

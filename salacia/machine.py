@@ -43,6 +43,9 @@ __all__ = [
     "currents",
     "torque",
     "flux_zoh_step",
+    "sample_energies",
+    "magnetic_energy",
+    "rotated_voltage",
     "shaft_loss_torque",
     "MachineParameters",
     "SteadyState",
@@ -107,6 +110,7 @@ def torque(lambda_s_ab, i_s_ab, pole_pairs):
     return 1.5 * pole_pairs * (lambda_s_ab[:, 0] * i_s_ab[:, 1] - lambda_s_ab[:, 1] * i_s_ab[:, 0])
 
 
+@_jitable
 def machine_rhs(lambda_s_ab, lambda_r_ab, u_s_ab, omega_m, R_s, R_r, L_s, L_r, L_m, pole_pairs):
     """Flux derivatives, currents and torque of ``n`` machines (eqs. 4.3-4.5).
 
@@ -227,6 +231,90 @@ def flux_zoh_step(lambda_s_ab, lambda_r_ab, u0_s_ab, omega_u, omega_m, dt,
     out_r[:, 0] = new_r.real
     out_r[:, 1] = new_r.imag
     return out_s, out_r
+
+
+@_jitable
+def rotated_voltage(u0_s_ab, omega_u, tau):
+    """The held voltage ``u0`` (n, 2) [V] rotated by ω_u τ [rad] (a switching state or PWM
+    interval: ω_u = 0; an ideal sine: ω_u = ω_e)."""
+    c = np.cos(omega_u * tau)
+    s = np.sin(omega_u * tau)
+    u = np.empty_like(u0_s_ab)
+    u[:, 0] = c * u0_s_ab[:, 0] - s * u0_s_ab[:, 1]
+    u[:, 1] = s * u0_s_ab[:, 0] + c * u0_s_ab[:, 1]
+    return u
+
+
+@_jitable
+def _point_powers(psa, psb, pra, prb, ua, ub, omega_u, omega_m, alpha_m, R_s, R_r, L_s, L_r, L_m, pp):
+    """One machine at one instant: terminal, copper and air-gap power [W] and their time
+    derivatives [W/s] (eqs. 4.3-4.5 in scalars, the fluxes' derivatives from the flux
+    equations; ``alpha_m`` the rotor's acceleration [rad/s²]), and the magnetic energy [J]."""
+    inv_d = 1.0 / (L_s * L_r - L_m * L_m)
+    isa, isb = (L_r * psa - L_m * pra) * inv_d, (L_r * psb - L_m * prb) * inv_d  # eq. 4.4
+    ira, irb = (L_s * pra - L_m * psa) * inv_d, (L_s * prb - L_m * psb) * inv_d
+    w_r = pp * omega_m
+    dsa, dsb = ua - R_s * isa, ub - R_s * isb  # eq. 4.3a
+    dra, drb = -R_r * ira - w_r * prb, -R_r * irb + w_r * pra  # eq. 4.3b
+    disa, disb = (L_r * dsa - L_m * dra) * inv_d, (L_r * dsb - L_m * drb) * inv_d
+    dira, dirb = (L_s * dra - L_m * dsa) * inv_d, (L_s * drb - L_m * dsb) * inv_d
+    p_t = 1.5 * (ua * isa + ub * isb)
+    dp_t = 1.5 * (-omega_u * ub * isa + omega_u * ua * isb + ua * disa + ub * disb)
+    p_cu = 1.5 * (R_s * (isa * isa + isb * isb) + R_r * (ira * ira + irb * irb))
+    dp_cu = 3.0 * (R_s * (isa * disa + isb * disb) + R_r * (ira * dira + irb * dirb))
+    tau = 1.5 * pp * (psa * isb - psb * isa)  # eq. 4.5 (Krause sign)
+    dtau = 1.5 * pp * (dsa * isb - dsb * isa + psa * disb - psb * disa)
+    w_mag = 0.75 * (psa * isa + psb * isb + pra * ira + prb * irb)
+    return p_t, dp_t, p_cu, dp_cu, tau * omega_m, dtau * omega_m + tau * alpha_m, w_mag
+
+
+@_jitable
+def magnetic_energy(lambda_s_ab, lambda_r_ab, L_s, L_r, L_m):
+    """Magnetic energy stored in every machine, 3/4 (λ_s·i_s + λ_r·i_r) [J] (amplitude-invariant
+    αβ quantities: the power is 3/2 u·i)."""
+    i_s, i_r = currents(lambda_s_ab, lambda_r_ab, L_s, L_r, L_m)
+    return 0.75 * (lambda_s_ab[:, 0] * i_s[:, 0] + lambda_s_ab[:, 1] * i_s[:, 1]
+                   + lambda_r_ab[:, 0] * i_r[:, 0] + lambda_r_ab[:, 1] * i_r[:, 1])
+
+
+@_jitable
+def sample_energies(lambda_s0_ab, lambda_r0_ab, lambda_s1_ab, lambda_r1_ab, u0_s_ab, omega_u, omega_m0, omega_m1,
+                    dt, R_s, R_r, L_s, L_r, L_m, pole_pairs):
+    """Energy books of every machine over one held sample of ``dt`` [s] (issue 13).
+
+    Fluxes (n, 2) at the sample's start (``*0``) and end (``*1``), the held voltage ``u0``
+    (n, 2) rotating at ``omega_u`` (n,) (0 for a switching state), the rotor speed (n,) from
+    ``omega_m0`` to ``omega_m1`` (equal on the fast path, which holds it over the electrical
+    step); parameters (n,) arrays.  The power balance of eqs. 4.3-4.5, p_terminal =
+    p_copper + dW/dt + τ ω_m, is integrated by the corrected trapezoid
+    ∫f = dt/2 (f_0 + f_1) + dt²/12 (f'_0 − f'_1) (Euler–Maclaurin, error ≈ dt⁵ f⁽⁴⁾/720,
+    below 1e-8 of the energy at 25 kHz, where the fastest machine mode is ≈ 1 ms), with the
+    exact derivatives from the flux equations; W exactly.  One pass over the machines in
+    scalars (`_point_powers`): it runs at every controller sample.
+
+    Returns (n,) arrays [J]: ``e_terminal`` (3/2 ∫u·i_s, drawn from the inverter),
+    ``e_copper`` (stator and rotor resistances), ``e_airgap`` (∫τ ω_m: to the shaft) and
+    ``dW`` (change of the stored magnetic energy).
+    """
+    n = lambda_s0_ab.shape[0]
+    e_terminal, e_copper, e_airgap, dW = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    w = dt * dt / 12.0
+    for k in range(n):
+        alpha = (omega_m1[k] - omega_m0[k]) / dt
+        c, s = (math.cos(omega_u[k] * dt), math.sin(omega_u[k] * dt)) if omega_u[k] != 0.0 else (1.0, 0.0)
+        ua, ub = u0_s_ab[k, 0], u0_s_ab[k, 1]
+        a0, da0, c0, dc0, g0, dg0, w0 = _point_powers(lambda_s0_ab[k, 0], lambda_s0_ab[k, 1], lambda_r0_ab[k, 0],
+                                                      lambda_r0_ab[k, 1], ua, ub, omega_u[k], omega_m0[k], alpha,
+                                                      R_s[k], R_r[k], L_s[k], L_r[k], L_m[k], pole_pairs[k])
+        a1, da1, c1, dc1, g1, dg1, w1 = _point_powers(lambda_s1_ab[k, 0], lambda_s1_ab[k, 1], lambda_r1_ab[k, 0],
+                                                      lambda_r1_ab[k, 1], c * ua - s * ub, s * ua + c * ub,
+                                                      omega_u[k], omega_m1[k], alpha, R_s[k], R_r[k], L_s[k],
+                                                      L_r[k], L_m[k], pole_pairs[k])
+        e_terminal[k] = 0.5 * dt * (a0 + a1) + w * (da0 - da1)
+        e_copper[k] = 0.5 * dt * (c0 + c1) + w * (dc0 - dc1)
+        e_airgap[k] = 0.5 * dt * (g0 + g1) + w * (dg0 - dg1)
+        dW[k] = w1 - w0
+    return e_terminal, e_copper, e_airgap, dW
 
 
 # --------------------------------------------------------------------------- parameters

@@ -69,6 +69,8 @@ SUMMARY_KEYS = (
     "rack_phase_difference_max_m", "beta_observed", "peak_leg_moment_roll_Nm",
     "peak_leg_moment_pitch_Nm", "peak_machine_torque_Nm", "peak_torque_over_breakdown",
     "leg_speed_rms_error_m_s", "energy_regenerated_J", "energy_consumed_J",
+    "energy_supplied_J", "energy_chopper_J", "energy_copper_loss_J", "energy_shaft_loss_J",
+    "energy_gear_friction_J", "peak_dc_link_voltage_V",
     "hull_heave_initial_amplitude_m", "hull_heave_final_amplitude_m", "hull_lift_m",
 )
 
@@ -801,6 +803,26 @@ def _flux_magnitude(values: np.ndarray) -> np.ndarray:
     return np.hypot(values[..., 0], values[..., 1])
 
 
+def _dc_link(fig, runs):
+    """The shared DC bus's voltage (output samples) with the chopper's thresholds."""
+    ax = _axes(fig, 1)[0]
+    _components(ax, runs, _var("dc_link_voltage"), ["bus"], "DC bus voltage", "V")
+    run = runs[0]
+    for key, label, style in (("chopperOnVoltage", "chopper on", "--"), ("chopperOffVoltage", "chopper off", ":"),
+                              ("dcVoltage", "no-load $V_0$", "-.")):
+        value = float(run.text("inverter", key, "nan"))
+        if np.isfinite(value):
+            ax.axhline(value, color="0.4", linestyle=style, linewidth=0.8, label=label)
+    ax.legend(loc="best")
+
+
+def _chopper_only(run: Run) -> str | None:
+    link = run.text("inverter", "dcLink", "ideal")
+    if link != "chopper" or not run.has("dc_link_voltage"):
+        return f"DC link is {link!r}: its voltage is constant"
+    return None
+
+
 def _irregular_only(run: Run) -> str | None:
     model = run.text("sea", "model", "regular")
     return None if model != "regular" else "regular wave: one spectral line"
@@ -942,6 +964,8 @@ FIGURES: tuple[FigureSpec, ...] = (
                             transform=_flux_magnitude)),
     FigureSpec("switching_rate", "Inverter switching rate (DTC)", ("switching_rate",),
                _band_figure("switching_rate", "switching rate", "1/s"), available=_dtc_only),
+    FigureSpec("dc_link", "Shared DC bus of the inverters (diode front end, brake chopper)", ("dc_link_voltage",),
+               _dc_link, available=_chopper_only),
     FigureSpec("vessel_legs", "Every leg: pinion load, seabed reaction, penetration, hull heave",
                ("leg_load", "leg_seabed_force", "leg_penetration", "hull_height_at_leg"), _vessel_legs, 4,
                available=_several_legs),

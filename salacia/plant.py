@@ -719,15 +719,8 @@ def mechanics_rhs(t, y, tau_m, history, P):
     return dy
 
 
-@nb.njit(cache=True)
-def _voltage_at(u0, omega_u, tau):
-    """Held stator voltage rotated by ω_u τ (ZOH of a switching state: ω_u = 0)."""
-    c = np.cos(omega_u * tau)
-    s = np.sin(omega_u * tau)
-    u = np.empty_like(u0)
-    u[:, 0] = c * u0[:, 0] - s * u0[:, 1]
-    u[:, 1] = s * u0[:, 0] + c * u0[:, 1]
-    return u
+# held stator voltage rotated by ω_u τ (ZOH of a switching state: ω_u = 0)
+_voltage_at = nb.njit(cache=True)(machine.rotated_voltage)
 
 
 @nb.njit(cache=True)

@@ -50,6 +50,11 @@ feedback) 421 A (0.68 s), 0.85 ×.  The runs the issue found nonsensical (DTC at
   steady operating point exceeds the breakdown torque; the closed-loop V/Hz start comes
   closest (0.93 ×, margin 1.3), DTC's torque limit is 2 × rated = 0.71 × breakdown.
   (Before the current limit, the closed-loop V/Hz start reached 1.145 × in a transient.)
+* DC overvoltage (``dcOvervoltage``, default 800 V): the shared DC bus above it at a
+  controller sample (`trip_at_bus`; with ``[inverter] dcLink = chopper`` the bus rises
+  while the machines regenerate, and an undersized brake chopper lets it run away).  The
+  level is of the kind 400 V drives use (their DC overvoltage trip is at 800–850 V, above
+  a chopper threshold of 650–780 V); the ideal link never trips it.
 * jack house (``jackHouseCheck``): a pinion or guide contact beyond the chords' end
   nodes (`salacia.jacking.check_jack_house`): the rack end is reached, the leg has run
   out of the jack house (the right-hand side clamps such contacts and would go on).
@@ -68,11 +73,11 @@ from salacia import jacking, machine
 
 __all__ = ["ProtectionLimits", "Trip", "limits_from_config", "check_output", "describe_sample",
            "machine_label", "TripArgs", "trip_args", "new_trip_record", "trip_at_sample", "trip_at_step",
-           "trip_from_record", "TRIP_KINDS"]
+           "trip_from_record", "trip_at_bus", "TRIP_KINDS"]
 
 #: kinds of a trip record, by code (``record[REC_KIND]``; −1 while nothing tripped)
-TRIP_KINDS = ("overcurrent", "overtorque", "overspeed", "jack_house")
-_OVERCURRENT, _OVERTORQUE, _OVERSPEED, _JACK_HOUSE = range(4)
+TRIP_KINDS = ("overcurrent", "overtorque", "overspeed", "jack_house", "dc_overvoltage")
+_OVERCURRENT, _OVERTORQUE, _OVERSPEED, _JACK_HOUSE, _DC_OVERVOLTAGE = range(5)
 #: slots of a trip record: kind, time [s], machine (or leg), value (SI), contact index
 #: within its leg (pinions, then guide points), its material coordinate s [m]
 REC_KIND, REC_T, REC_INDEX, REC_VALUE, REC_CONTACT, REC_S = range(6)
@@ -80,8 +85,8 @@ REC_KIND, REC_T, REC_INDEX, REC_VALUE, REC_CONTACT, REC_S = range(6)
 
 @dataclass(frozen=True)
 class Trip:
-    """One trip: what (``kind``: overcurrent | overspeed | overtorque | jack_house), when,
-    which machine (None for the jack house), the value and the limit (SI units), and the
+    """One trip: what (``kind``: overcurrent | overspeed | overtorque | jack_house |
+    dc_overvoltage), when, which machine (None for the jack house and the DC bus), the value and the limit (SI units), and the
     one-line ``message``."""
 
     kind: str
@@ -104,7 +109,8 @@ class Trip:
 class ProtectionLimits:
     """Trip thresholds in SI units and what the jack-house check needs.
 
-    ``current_peak`` [A], ``speed`` [rad/s], ``torque`` [N m]; ``*_text`` say how each
+    ``current_peak`` [A], ``speed`` [rad/s], ``torque`` [N m], ``dc_voltage`` [V] (the DC
+    bus's overvoltage); ``*_text`` say how each
     was derived (for the messages); ``n_levels`` labels the machines;
     ``jack_houses``: per leg ``(pinion-angle slice of the state, JackHouse,
     JackingParameters, chord_node_z)``, empty when the check is off.
@@ -117,6 +123,7 @@ class ProtectionLimits:
     speed_text: str
     torque_text: str
     n_levels: int
+    dc_voltage: float = math.inf
     jack_houses: tuple = field(default=(), repr=False)
 
 
@@ -138,7 +145,7 @@ def limits_from_config(cfg, model, layout) -> ProtectionLimits:
         current_text=f"{pc.overcurrent_ratio:g} × rated peak √2·{mc.rated_current:g} A",
         speed_text=f"{pc.overspeed_ratio:g} × synchronous {w_sync:.4g} rad/s",
         torque_text=f"{pc.overtorque_ratio:g} × breakdown {tau_max:.4g} N m",
-        n_levels=int(model.jacking_params.n_levels), jack_houses=houses)
+        n_levels=int(model.jacking_params.n_levels), jack_houses=houses, dc_voltage=float(pc.dc_overvoltage))
 
 
 def machine_label(m: int, n_levels: int) -> str:
@@ -181,6 +188,9 @@ def check_output(t: float, out: dict, limits: ProtectionLimits) -> Trip | None:
             return Trip(kind, float(t), k, v, float(limit), unit,
                         f"{kind} trip at t = {t:.6f} s: {machine_label(k, limits.n_levels)} {what} "
                         f"{v:.4g} {unit} > {limit:.4g} {unit} ({text}, [protection])")
+    v_dc = float(out.get("dc_link_voltage", 0.0))
+    if v_dc > limits.dc_voltage:
+        return _dc_trip(float(t), v_dc, limits.dc_voltage)
     state = out.get("_state")
     if limits.jack_houses and state is not None:
         for leg_k, (sl, house, jp, chord_node_z) in enumerate(limits.jack_houses):
@@ -197,6 +207,13 @@ def check_output(t: float, out: dict, limits: ProtectionLimits) -> Trip | None:
                 return Trip("jack_house", float(t), None, worst, 0.0, "m",
                             f"jack house{leg_text}: rack end reached — {exc}")
     return None
+
+
+def _dc_trip(t: float, v_dc: float, limit: float) -> Trip:
+    return Trip("dc_overvoltage", t, None, v_dc, float(limit), "V",
+                f"dc_overvoltage trip at t = {t:.6f} s: DC bus {v_dc:.4g} V > {limit:.4g} V ([protection] "
+                "dcOvervoltage; the brake chopper cannot take the regenerated power: raise [inverter] "
+                "chopperPowerRatio)")
 
 
 def describe_sample(t: float, out: dict, limits: ProtectionLimits) -> str:
@@ -220,10 +237,10 @@ def describe_sample(t: float, out: dict, limits: ProtectionLimits) -> str:
 
 TripArgs = namedtuple("TripArgs", ["current_peak", "torque", "speed", "rotor_speed_at", "pinion_angle_at", "n_p",
                                    "contact_z0", "contact_pinion", "contact_leg", "contact_chord", "leg_p0",
-                                   "r_pinion", "chord_end_z"])
+                                   "r_pinion", "chord_end_z", "dc_voltage"])
 TripArgs.__doc__ = """What `trip_at_sample` and `trip_at_step` need (a numba namedtuple).
 
-``current_peak`` [A], ``torque`` [N m], ``speed`` [rad/s] the limits; ``rotor_speed_at``,
+``current_peak`` [A], ``torque`` [N m], ``speed`` [rad/s], ``dc_voltage`` [V] the limits; ``rotor_speed_at``,
 ``pinion_angle_at`` the starts of those state blocks, ``n_p`` the machines of all legs.
 The jack house's contacts, every leg's pinions then its guide points (none when the check
 is off): ``contact_z0`` (n_c,) material coordinate at θ_p = 0 [m], ``contact_pinion``
@@ -254,7 +271,7 @@ def trip_args(limits: ProtectionLimits, rotor_speed_at: int, pinion_angle_at: in
     return TripArgs(float(limits.current_peak), float(limits.torque), float(limits.speed), int(rotor_speed_at),
                     int(pinion_angle_at), int(n_p), cat(z0, np.float64), cat(pin, np.int64), cat(leg_of, np.int64),
                     cat(chord, np.int64), np.asarray(p0, dtype=np.int64), np.asarray(r_p, dtype=float),
-                    np.ascontiguousarray(np.array(ends, dtype=float).reshape(-1, 3, 2)))
+                    np.ascontiguousarray(np.array(ends, dtype=float).reshape(-1, 3, 2)), float(limits.dc_voltage))
 
 
 def new_trip_record() -> np.ndarray:
@@ -292,6 +309,18 @@ def trip_at_sample(t, i_s_ab, tau, args, rec):
             worst, m = abs(tau[k]), k
     if m >= 0:
         _record(rec, _OVERTORQUE, t, m, worst)
+        return True
+    return False
+
+
+@nb.njit(cache=True)
+def trip_at_bus(t, v_dc, args, rec):
+    """DC overvoltage at one controller sample ``t`` [s] (compiled): the shared bus's
+    voltage ``v_dc`` [V] above ``args.dc_voltage``; True once tripped."""
+    if rec[REC_KIND] >= 0.0:
+        return True
+    if v_dc > args.dc_voltage:
+        _record(rec, _DC_OVERVOLTAGE, t, -1.0, v_dc)
         return True
     return False
 
@@ -346,6 +375,8 @@ def trip_from_record(rec: np.ndarray, limits: ProtectionLimits, n_p: tuple = ())
         return None
     kind = TRIP_KINDS[int(rec[REC_KIND])]
     t, value = float(rec[REC_T]), float(rec[REC_VALUE])
+    if kind == "dc_overvoltage":
+        return _dc_trip(t, value, limits.dc_voltage)
     if kind != "jack_house":
         m = int(rec[REC_INDEX])
         limit, unit, what, text = {

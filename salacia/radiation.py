@@ -155,7 +155,9 @@ def _filon_weights(x, s, kind):
 
 
 def _with_tail(omega, b_columns, tail_exponent):
-    """Grid and columns extended by B(w_N) (w_N/w)^p on TAIL_RATIO-spaced nodes to TAIL_END w_N."""
+    """Grid and columns extended by B(w_N) (w_N/w)^p on TAIL_RATIO-spaced nodes to TAIL_END w_N
+    (``tail_exponent``: one p for every column, or an array of one per column; the nodes do
+    not depend on p)."""
     if tail_exponent is None:
         return omega, b_columns
     w_tail = omega[-1] * TAIL_RATIO ** np.arange(1, math.ceil(math.log(TAIL_END) / math.log(TAIL_RATIO)) + 1)
@@ -164,7 +166,8 @@ def _with_tail(omega, b_columns, tail_exponent):
 
 
 def _retardation(omega, b_columns, t, tail_exponent=None):
-    """(2/pi) int B cos(w t) dw (n_t, m) of checked columns ``b_columns`` (n_w, m), B(0) = 0."""
+    """(2/pi) int B cos(w t) dw (n_t, m) of checked columns ``b_columns`` (n_w, m), B(0) = 0
+    (``tail_exponent`` as `_with_tail`)."""
     omega, b_columns = _with_tail(omega, b_columns, tail_exponent)
     if omega[0] > 0.0:
         omega = np.concatenate(([0.0], omega))
@@ -224,9 +227,18 @@ def _pair_tails(omega, b_columns, tail):
 
 
 def _retardation_columns(omega, b_columns, t, tails):
-    """`_retardation` with one tail exponent per column."""
-    return np.column_stack([_retardation(omega, b_columns[:, [p]], t, p_tail)[:, 0]
-                            for p, p_tail in enumerate(tails)])
+    """`_retardation` with one tail exponent per column (None: truncated).  The Filon
+    weights depend on the grid only, so they are formed once for the truncated columns and
+    once for those with a tail (the same nodes whatever p), not once per column."""
+    out = np.empty((np.asarray(t).size, b_columns.shape[1]))
+    plain = [p for p, p_tail in enumerate(tails) if p_tail is None]
+    tailed = [p for p, p_tail in enumerate(tails) if p_tail is not None]
+    if plain:
+        out[:, plain] = _retardation(omega, b_columns[:, plain], t)
+    if tailed:
+        out[:, tailed] = _retardation(omega, b_columns[:, tailed], t,
+                                      np.array([tails[p] for p in tailed], dtype=float))
+    return out
 
 
 def consistent_added_mass_inf(omega, added_mass, damping, *, t_max=200.0, dt=None, tail="local"):
@@ -718,12 +730,13 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf, *, max_order=10, r
     s = 1j * w_fit
     band = (omega[0], omega[-1])
     targets = []
+    if tail is not None:
+        w_tail = w_fit[n_w:]
+        sines = _filon_weights(t, w_tail, "sin") @ k_pairs  # (n_tail, n_pairs)
     for p, (i, j) in enumerate(pairs):
         f = h_sym[:, i, j]
         if tail is not None:
-            w_tail = w_fit[n_w:]
-            sine = _filon_weights(t, w_tail, "sin") @ k_pairs[:, p]
-            f = np.concatenate((f, b_sym[-1, i, j] * (omega[-1] / w_tail) ** tails[p] - 1j * sine))
+            f = np.concatenate((f, b_sym[-1, i, j] * (omega[-1] / w_tail) ** tails[p] - 1j * sines[:, p]))
         targets.append(f)
     d = 1.0 / np.sqrt(np.where(np.diag(b_max) > 0.0, np.diag(b_max), 1.0))  # D: passivity, weights without units
 

@@ -119,6 +119,7 @@ class Series:
 RUN_SERIES: dict[str, Series] = {
     "hull_translation": Series(("xyz",), "m", "hull centroid translation: surge x, sway y, heave z"),
     "hull_rotation": Series(("xyz",), "rad", "hull rotation about x (roll), y (pitch), z (yaw)"),
+    "dc_link_voltage": Series((), "V", "voltage of the inverters' shared DC bus (constant for [inverter] dcLink = ideal)"),
     "wave_elevation": Series((), "m", "incident wave elevation at the hull centre (x = y = 0) above the still-water level, without the excitation ramp"),
     "node_displacement": Series(("node", "xyz"), "m", "leg node displacement from the reference geometry"),
     "element_axial_force": Series(("element",), "N", "element axial force, tension positive"),

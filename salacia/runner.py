@@ -28,10 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
-from salacia import hull, jacking, leg, machine, metrics
+from salacia import drive_energy, hull, jacking, leg, machine, metrics
 from salacia import protection
 from salacia.config import Config, check_run
-from salacia.extremes import summary_values
+from salacia.extremes import WORK_GEAR_FRICTION, WORK_SHAFT_LOSS, summary_values
 from salacia.geometrybuilder import build_model
 from salacia.plant import RunOptions
 from salacia.interrupts import Interrupted, SignalGuard, exit_status
@@ -122,7 +122,7 @@ class SummaryAccumulator:
         self.el_min = math.inf
         self.contact_losses = 0
         self._cs_prev = None
-        self.energy = np.zeros(2)
+        self.energy = drive_energy.new_books()
 
     def add(self, t, out, p_cr, chord_elements, rack_displacement=None):
         """One output instant; ``rack_displacement`` (3,) m defaults to ``out["rack_displacement"]``."""
@@ -197,8 +197,9 @@ def summarise(acc: SummaryAccumulator, model, cfg: Config, complete: bool, stop_
     jp = model.jacking_params
     v_leg = metrics.leg_speed(d["rotor_speed"], jp.r_pinion, jp.n_gear)
     out["leg_speed_rms_error_m_s"] = metrics.rms_error(v_leg, d["leg_speed_setpoint"])
-    out["energy_consumed_J"] = float(acc.energy[0])
-    out["energy_regenerated_J"] = float(acc.energy[1])
+    work = extremes.work.sum(axis=0) if extremes is not None else np.zeros(2)
+    out.update(drive_energy.balance(acc.energy, gear_friction=work[WORK_GEAR_FRICTION],
+                                    shaft_loss=work[WORK_SHAFT_LOSS]))
     heave = d["hull_translation"][:, 2]
     period = cfg.sea.wave_period if cfg.sea.model == "regular" else cfg.sea.peak_period
     out["hull_heave_initial_amplitude_m"] = metrics.window_amplitude(t, heave, t[0], t[0] + period)

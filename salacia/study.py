@@ -184,9 +184,9 @@ DEFAULT_CRITERIA: dict[str, Criterion] = {c.metric: c for c in (
 
 def metric_units(name: str) -> str:
     """Unit of a summary metric from its key suffix (``_N`` → N, ``_Nm`` → N m, ``_m`` → m,
-    ``_s`` → s, ``_J`` → J, ``_m_s`` → m/s, ``_rad`` → rad, else 1)."""
+    ``_s`` → s, ``_J`` → J, ``_m_s`` → m/s, ``_rad`` → rad, ``_V`` → V, else 1)."""
     for suffix, unit in (("_m_s", "m/s"), ("_Nm", "N m"), ("_N", "N"), ("_J", "J"), ("_m", "m"),
-                         ("_s", "s"), ("_rad", "rad")):
+                         ("_s", "s"), ("_rad", "rad"), ("_V", "V")):
         if name.endswith(suffix):
             return unit
     return "1"

@@ -50,7 +50,11 @@ LABELS = {
     "peak_pinion_force_N": "peak pinion force", "load_sharing_spread": "load-sharing spread",
     "rack_phase_difference_max_m": "rack phase difference", "peak_torque_over_breakdown":
     "peak torque / breakdown torque", "leg_speed_rms_error_m_s": "leg speed rms error",
-    "energy_consumed_J": "energy consumed", "energy_regenerated_J": "energy regenerated",
+    "energy_consumed_J": "energy consumed (per sample, by sign)",
+    "energy_regenerated_J": "energy regenerated (per sample, by sign)",
+    "energy_supplied_J": "energy from the supply (net)", "energy_chopper_J": "energy burnt in the chopper",
+    "energy_copper_loss_J": "machine copper losses", "energy_shaft_loss_J": "machine shaft losses",
+    "energy_gear_friction_J": "gear friction", "peak_dc_link_voltage_V": "peak DC bus voltage",
     "peak_impact_velocity_m_s": "peak spudcan impact velocity",
     "peak_seabed_vertical_N": "peak seabed vertical force", "peak_seabed_horizontal_N":
     "peak seabed horizontal force", "q2_max": "chord q² = P/P_cr (max)", "beta_observed": "observed β",
@@ -63,8 +67,8 @@ LABELS = {
     "leg_load_unbalance_max": "leg-load unbalance (max)", "hull_inclination_max_rad": "hull inclination (max)",
 }
 COMPARISON_METRICS = ("peak_pinion_force_N", "load_sharing_spread", "rack_phase_difference_max_m",
-                      "peak_torque_over_breakdown", "leg_speed_rms_error_m_s", "energy_consumed_J", "energy_regenerated_J",
-                      "peak_seabed_vertical_N", "q2_max")
+                      "peak_torque_over_breakdown", "leg_speed_rms_error_m_s", "energy_supplied_J",
+                      "energy_copper_loss_J", "peak_seabed_vertical_N", "q2_max")
 #: metrics of the `case_comparison` bars ([cases] studies); the vessel ones where present
 CASE_METRICS = ("peak_pinion_force_N", "rack_phase_difference_max_m", "peak_machine_torque_Nm",
                 "leg_load_unbalance_max", "max_penetration_m", "q2_max", "first_impact_time_s",

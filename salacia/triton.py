@@ -34,10 +34,10 @@ import numpy as np
 from numba.extending import overload
 from scipy.integrate import RK45
 
-from salacia import control, control_kernels, inverter, jacking, leg, machine, protection
+from salacia import control, control_kernels, dclink, drive_energy, jacking, leg, machine, protection
 from salacia.config import Config
 from salacia.control_kernels import filtered_attitude, levelling_correction
-from salacia.extremes import leg_monitor, new_extremes, track_machines, track_step
+from salacia.extremes import leg_monitor, new_extremes, track_dc_link, track_machines, track_step
 from salacia.plant import (LegBasis, Plant, RunOptions, StateLayout, build_plant, full_rhs, initial_history,
                            initial_state, leg_basis, leg_interface_at, leg_interface_forces, mechanics_rhs,
                            observed_leg_state, spudcan_positions, spudcan_reaction, state_layout,
@@ -57,19 +57,16 @@ _flux_zoh_nb = nb.njit(cache=True)(machine.flux_zoh_step)
 _dtc_sample_nb = control_kernels.compiled_sample_kernels()["dtc"]
 _vhz_sample_nb = control_kernels.compiled_sample_kernels()["vhz"]
 _ramp_nb = nb.njit(cache=True)(control_kernels.setpoint_ramp)
-_power_nb = nb.njit(cache=True)(inverter.electrical_power)
 
 
 @nb.njit(cache=True)
-def _add_sample_energy(energy, u0, i_s, T_s):
-    """Electrical energy of every machine over one held sample (`inverter.electrical_power`
-    at the sample's start), added by sign: ``energy[0]`` consumed, ``energy[1]`` regenerated [J]."""
-    p = _power_nb(u0, i_s) * T_s
-    for k in range(p.shape[0]):
-        if p[k] > 0.0:
-            energy[0] += p[k]
-        else:
-            energy[1] -= p[k]
+def book_electrics(books, dc, dc_args, ls0, lr0, ls1, lr1, u0, omega_u, om0, om1, dt, P, ext, t):
+    """One sample's energy books and the shared bus (`drive_energy.book_sample`); the bus
+    voltage's peak into the run's extremes at the sample's end ``t`` [s]."""
+    mp = P.machines
+    drive_energy.book_sample(books, dc, dc_args, ls0, lr0, ls1, lr1, u0, omega_u, om0, om1, dt, mp.R_s, mp.R_r,
+                             mp.L_s, mp.L_r, mp.L_m, mp.pole_pairs)
+    track_dc_link(t, dc[0], ext)
 
 
 class SimulationError(RuntimeError):
@@ -244,18 +241,22 @@ def _sample_step_compiled(ctl, i_s, om_m, w_ref, T_s, v_dc):
 
 
 @nb.njit(cache=True)
-def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, history, P, ctl, v_dc,
-                      switch_count, energy, held, u_held, om_u_held, omega_e_held, n_sw_held, ext, trip_args, trip):
+def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, history, P, ctl, dc, dc_args,
+                      switch_count, books, held, u_held, om_u_held, omega_e_held, n_sw_held, ext, trip_args, trip):
     """Controller samples and exact electrical steps over one fast-path window (compiled).
 
     ``ctl`` the controller's `loop_arguments` (its type picks the law, `sample_step`).
+    ``dc`` the shared bus (voltage, chopper switch; `salacia.dclink`), advanced with the
+    energy ``books`` at every sample (`book_electrics`); the controller sees the bus
+    voltage at the sample's start.
     ``held``: the first sample applies the given command (``u_held`` (n_p, 2), its rotation
     ``om_u_held``, ``omega_e_held``, legs switched ``n_sw_held``) instead of sampling the
     controller — the command of `initial_command` at t = 0.  The rotor speed is
     extrapolated linearly from the window start (module docstring).  Every sample's
     currents and torque go to the run's extremes ``ext`` (`extremes.track_machines`) and to the
-    overcurrent and overtorque checks (`protection.trip_at_sample`, recorded in ``trip``): the
-    window ends at the first sample over a limit.  Returns the torque samples (m'+1, n_p) of
+    overcurrent and overtorque checks (`protection.trip_at_sample`, recorded in ``trip``), the
+    bus to the DC overvoltage check (`protection.trip_at_bus`): the window ends at the first
+    sample over a limit.  Returns the torque samples (m'+1, n_p) of
     the m' <= m samples done, the new fluxes, and the last sample's ω_e and v*.
     """
     n_p = P.machines.R_s.shape[0]
@@ -285,14 +286,16 @@ def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, history, P, ctl, v_dc,
         if held and j == 0:
             u0, om_u, omega_e, n_sw = u_held, om_u_held, omega_e_held, n_sw_held
         else:
-            u0, om_u, omega_e, n_sw = sample_step(ctl, i_s, om_j, w_ref, T_s, v_dc)
+            u0, om_u, omega_e, n_sw = sample_step(ctl, i_s, om_j, w_ref, T_s, dc[0])
         switch_count += n_sw
-        _add_sample_energy(energy, u0, i_s, T_s)
         om_mid = om_r0 + alpha_r * ((j + 0.5) * T_s)
+        ls0, lr0 = lam_s, lam_r
         lam_s, lam_r, i_s, tau_j = electrical_sample(lam_s, lam_r, u0, om_u, om_mid, T_s, P)
+        book_electrics(books, dc, dc_args, ls0, lr0, lam_s, lam_r, u0, om_u, om_mid, om_mid, T_s, P, ext, tj + T_s)
         track_machines(tj + T_s, i_s, tau_j, ext)
         tau[j + 1] = tau_j
-        if protection.trip_at_sample(tj + T_s, i_s, tau_j, trip_args, trip):
+        if (protection.trip_at_sample(tj + T_s, i_s, tau_j, trip_args, trip)
+                or protection.trip_at_bus(tj + T_s, dc[0], trip_args, trip)):
             return tau[:j + 2].copy(), lam_s, lam_r, omega_e, v_leg
     return tau, lam_s, lam_r, omega_e, v_leg
 
@@ -473,7 +476,12 @@ class Simulation:
         self.layout = state_layout(model, self.bases)
         self.brake = options.brake
         self.P = build_plant(model, self.bases, cfg, options)
-        self.v_dc = float(cfg.inverter.dc_voltage)
+        self.v_dc = float(cfg.inverter.dc_voltage)  # the bus at t = 0 (its no-load voltage)
+        n_machines = int(self.P.machines.R_s.size)
+        self.dc_link = (dclink.parameters_from_config(cfg.inverter, n_machines, cfg.machine.rated_power,
+                                                      cfg.machine.efficiency)
+                        if cfg.inverter.dc_link == "chopper" else None)
+        self.dc_args = self.dc_link.kernel_args() if self.dc_link is not None else np.zeros(0)
         self.f_s = float(cfg.control.sampling_frequency)
         self.T_s = 1.0 / self.f_s
         k_detail = cfg.vessel.detail_leg
@@ -498,6 +506,7 @@ class Simulation:
             leg_xy=np.array([lm.axis_xy for lm in self.model.legs]))
         self.y0, self.command0 = initial_state(self.model, self.bases, self.layout, self.controller,
                                                self.cfg, self.v_dc, brake=self.brake)
+        self.dc = np.array([self.v_dc, 0.0])  # the shared bus: voltage [V], chopper switch
         self._observe(self.y0)
         if self.cfg.simulation.initial_state == "equilibrium":
             # the hull's static position q = 0 is its equilibrium with the hanging leg: the
@@ -576,7 +585,7 @@ class Simulation:
     def _measure(self, y, omega_m=None):
         om = y[self.layout.blocks["rotor_speed"]] if omega_m is None else omega_m
         return control.Measurement(omega_m=np.ascontiguousarray(om),
-                                   i_s_ab=np.ascontiguousarray(self._stator_currents(y)), v_dc=self.v_dc,
+                                   i_s_ab=np.ascontiguousarray(self._stator_currents(y)), v_dc=float(self.dc[0]),
                                    hull_q=y[self.layout.blocks["hull_q"]].copy())
 
     #: the likely cause named by `diagnose` for a block
@@ -720,6 +729,16 @@ class Simulation:
             n_steps += 1
         return sol.y.copy(), hist, (h_max or h), n_steps
 
+    def _book_rk45(self, books, y0, y1, command, t1):
+        """The energy books and the bus over one rk45 sample from ``y0`` to ``y1``
+        (`book_electrics`, with the rotor speeds at both ends)."""
+        b = self.layout.blocks
+        f64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+        book_electrics(books, self.dc, self.dc_args, f64(y0[b["flux_s_ab"]].reshape(-1, 2)),
+                       f64(y0[b["flux_r_ab"]].reshape(-1, 2)), f64(y1[b["flux_s_ab"]].reshape(-1, 2)),
+                       f64(y1[b["flux_r_ab"]].reshape(-1, 2)), f64(command.u0_s_ab), f64(command.omega_u),
+                       f64(y0[b["rotor_speed"]]), f64(y1[b["rotor_speed"]]), self.T_s, self.P, self.extremes, t1)
+
     def run(self, t_end: float, on_output, should_stop=lambda: None, progress=None):
         """Integrate from 0 to ``t_end``; ``on_output(t, outputs)`` at the output rate."""
         cfg = self.cfg
@@ -732,7 +751,7 @@ class Simulation:
         command = self.command0
         n_m = self.P.machines.R_s.size
         switch_count = np.zeros(n_m)
-        energy = np.zeros(2)  # consumed, regenerated [J]
+        energy = drive_energy.new_books()  # [J], `salacia.drive_energy`
         h = self.T_s
         k = 0
         last_out = -1
@@ -754,6 +773,7 @@ class Simulation:
             interval = (kk - last_out) * self.T_s if last_out >= 0 else n_out * self.T_s
             out = derived_outputs(self.ctx, self.P, t, yy, history, cmd, switch_count, interval)
             out["_energy"] = energy.copy()
+            out["dc_link_voltage"] = float(self.dc[0])
             out["_state"] = yy.copy()
             on_output(t, out)
             switch_count = np.zeros(n_m)
@@ -782,11 +802,13 @@ class Simulation:
                     tj = (k + j) * self.T_s
                     if j > 0 or k > 0:
                         command = self._sample_command(tj, y)
+                    y_before = y
                     if command is not None:
                         switch_count += np.asarray(command.n_switched, dtype=float)
-                        _add_sample_energy(energy, np.ascontiguousarray(command.u0_s_ab, dtype=float),
-                                           self._stator_currents(y), self.T_s)
                     y, history, h, _ = self.step_rk45(tj, y, command, history, h)
+                    if command is not None:
+                        self._book_rk45(energy, y_before, y, command, tj + self.T_s)
+                        protection.trip_at_bus(tj + self.T_s, self.dc[0], self.trip_args, self.trip_record)
                     if self.trip_record[protection.REC_KIND] >= 0:
                         n_next = j + 1  # stop at the end of the tripping sample
                         break
@@ -832,7 +854,7 @@ class Simulation:
             c0 = command if held else None
             f64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
             tau, lam_s, lam_r, omega_e, v_leg = _window_electrics(
-                y_m, lam_s, lam_r, t0, m, T_s, history, P, self._loop_args, self.v_dc, switch_count,
+                y_m, lam_s, lam_r, t0, m, T_s, history, P, self._loop_args, self.dc, self.dc_args, switch_count,
                 energy, held, f64(c0.u0_s_ab) if held else np.zeros((n_p, 2)),
                 f64(c0.omega_u) if held else np.zeros(n_p), f64(c0.omega_e) if held else np.zeros(n_p),
                 f64(c0.n_switched) if held else np.zeros(n_p), self.extremes, self.trip_args, self.trip_record)

@@ -211,7 +211,8 @@ def write_synthetic_run(output_dir: str | Path, run_id: str, *, duration: float 
 
     series = RUN_SERIES  # the solver's own variable table
     eta = 0.5 * sea.wave_height * np.sin(omega * t + math.radians(sea.wave_phase))  # at the hull centre
-    data = {"hull_translation": hull[:, :3], "hull_rotation": hull[:, 3:], "wave_elevation": eta, "node_displacement": disp, "element_axial_force": elem_force,
+    data = {"hull_translation": hull[:, :3], "hull_rotation": hull[:, 3:], "wave_elevation": eta,
+            "dc_link_voltage": np.full(n_t, cfg.inverter.dc_voltage), "node_displacement": disp, "element_axial_force": elem_force,
             "chord_axial_force": chord_force, "spudcan_displacement": spud, "spudcan_rotation": spud_rot,
             "penetration": penetration, "seabed_force": seabed_force, "seabed_moment": seabed_moment,
             "pinion_force": pinion_force, "pinion_in_contact": in_contact, "pinion_speed": pinion_speed,

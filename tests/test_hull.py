@@ -37,7 +37,10 @@ def cache_dir(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def cfg():
-    return default_config()
+    # the thesis' frequency-domain hull (eq. 3.12: M_h, C_h, f_hat at the wave frequency),
+    # which these tests check; the default Cummins hull would also solve its 39-frequency
+    # sweep in this fresh cache (tests/test_hull_cummins.py, test_radiation.py check that)
+    return default_config().with_overrides({"hull.hydrodynamics": "frequency"})
 
 
 @pytest.fixture(scope="session")

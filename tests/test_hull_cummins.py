@@ -173,7 +173,10 @@ def test_wetted_box_buoyancy_while_the_hull_is_lifted_out_of_the_water():
     static buoyancy (the weight the hull's water carried) once the hull has come to rest.
     (The damping stays that of the initial draught: draught-dependent radiation is not
     modelled, so the hull out of the water is still damped while it moves.)"""
-    m = hull.build_hull_model(default_config().with_overrides({"hull.hydrostatics": "wetted_box"}), M_LEG)
+    # the frequency-domain hull's constant damping B(omega) brings the lifted hull to rest
+    # within the 100 s; the hydrostatics checked here are the same for either hull model
+    m = hull.build_hull_model(default_config().with_overrides({"hull.hydrostatics": "wetted_box",
+                                                              "hull.hydrodynamics": "frequency"}), M_LEG)
     rhs, n = hull.hull_alone_rhs(m)
     L, B, H, _ = m.box
     rho_g = 1025.0 * 9.81
@@ -208,12 +211,13 @@ def test_irregular_sea_needs_cummins_and_the_bem_grid():
     band starting below the BEM grid, a JONSWAP peak outside the band."""
     base = {"sea.model": "jonswap", "simulation.duration": 100.0}
     with pytest.raises(ConfigError, match=r"\[sea\] model.*cummins"):
-        default_config().with_overrides({**base})
+        default_config().with_overrides({**base, "hull.hydrodynamics": "frequency"})
     with pytest.raises(ConfigError, match=r"omegaMin"):
         default_config().with_overrides({**base, "hull.hydrodynamics": "cummins", "sea.omegaMin": 0.05})
     with pytest.raises(ConfigError, match=r"peakPeriod"):
         default_config().with_overrides({**base, "hull.hydrodynamics": "cummins", "sea.peakPeriod": 40.0})
     default_config().with_overrides({**base, "hull.hydrodynamics": "cummins"})  # valid
+    assert default_config().with_overrides(base).hull.hydrodynamics == "cummins"  # the default
 
 
 def test_irregular_excitation_table_interpolates_the_bem(model):

@@ -230,7 +230,8 @@ def test_regular_wave_response_through_the_fit_matches_frequency_domain(model, p
     largest translation / rotation: within 1 % (measured max 0.50, 0.48, 0.09, 0.12, 0.22 %;
     pair-wise fits to R^2 0.995: 1.2-1.6 %, heave at T = 5, 7.5 s).  The frequency-domain
     model has the same M, C and f_hat as the Cummins one and needs no fit."""
-    wave = hull.build_hull_model(default_config().with_overrides({"sea.wavePeriod": period}), M_LEG)
+    wave = hull.build_hull_model(default_config().with_overrides({"sea.wavePeriod": period,
+                                                                  "hull.hydrodynamics": "frequency"}), M_LEG)
     w = wave.omega
     k_fit = model.radiation.frequency_response([w])[0]
     z = -w ** 2 * (wave.mass_matrix + model.added_mass_inf) + 1j * w * k_fit + wave.total_stiffness

@@ -22,3 +22,27 @@ def test_table_is_the_summary_and_check_detects_drift(tmp_path):
     assert f"| impacts (separate contact episodes, every step) | {s['impact_count']} |" in text
     assert f"{s['q2_max']:.2f}" in text and f"{s['beta_observed']:.2f}" in text
     assert readme_results.main([str(run_dir), "--readme", str(readme), "--check"]) == 0
+
+
+def test_command_reproduces_the_runs_hull_model_and_a_second_marker(tmp_path):
+    """The command above the table is the run's: the default (Cummins) hull needs no --set,
+    a run on the thesis' frequency-domain hull gets ``--set hull.hydrodynamics=frequency``;
+    ``--marker`` writes and checks another table of the same form."""
+    run_dir = write_synthetic_run(tmp_path, "synth")
+    readme = tmp_path / "README.md"
+    other_start, other_end = "<!-- other-table: start -->", "<!-- other-table: end -->"
+    readme.write_text(f"{readme_results.START}\nold\n{readme_results.END}\n\n{other_start}\nold\n{other_end}\n")
+    assert readme_results.main([str(run_dir), "--readme", str(readme)]) == 0
+    first = readme.read_text().split(other_start)[0]
+    assert "`.venv/bin/python solver.py --run-id synth`" in first and "Cummins" in first
+    config = run_dir / "config.ini"
+    text = config.read_text()
+    assert text.count("\nhydrodynamics = cummins ") == 1  # [hull]; the [leg] key is "none"
+    config.write_text(text.replace("\nhydrodynamics = cummins ", "\nhydrodynamics = frequency "))
+    args = [str(run_dir), "--readme", str(readme), "--marker", "other-table"]
+    assert readme_results.main(args) == 0
+    other = readme.read_text().split(other_start)[1]
+    assert "`.venv/bin/python solver.py --run-id synth --set hull.hydrodynamics=frequency`" in other
+    assert "readme_results.py output/synth --marker other-table`" in other and "frequency-domain hull" in other
+    assert readme_results.main([*args, "--check"]) == 0
+    assert readme_results.main([str(run_dir), "--readme", str(readme), "--check"]) == 1  # its hull changed

@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 STANDARD_NAMES = {"time": "s"}
 #: the SI symbols results.nc uses, with their dimensions (exponents of m, kg, s, A)
 SYMBOLS = {"m": (1, 0, 0, 0), "kg": (0, 1, 0, 0), "s": (0, 0, 1, 0), "A": (0, 0, 0, 1), "rad": (0, 0, 0, 0),
-           "Hz": (0, 0, -1, 0), "N": (1, 1, -2, 0), "Wb": (2, 1, -2, -1), "1": (0, 0, 0, 0)}
+           "Hz": (0, 0, -1, 0), "N": (1, 1, -2, 0), "Wb": (2, 1, -2, -1), "V": (2, 1, -3, -1), "1": (0, 0, 0, 0)}
 
 
 def dimension(units: str):
@@ -170,13 +170,15 @@ def _assert_cf_checker_passes(path: Path) -> None:
     assert not high, sorted(high)
 
 
-@pytest.mark.parametrize("sea", [{}, {"hull.hydrodynamics": "cummins", "sea.model": "jonswap"}],
-                         ids=["regular", "jonswap-cummins"])
+@pytest.mark.parametrize("sea", [{"hull.hydrodynamics": "frequency"},
+                                 {"hull.hydrodynamics": "cummins", "sea.model": "jonswap"}],
+                         ids=["regular-frequency", "jonswap-cummins"])
 def test_compliance_checker_finds_no_error_in_a_solver_run(tmp_path, sea):
     # Reference: IOOS compliance-checker, suite cf:1.10 (CF conventions 1.10), on the
-    # results.nc of a real 0.05 s run (V/Hz at 2 kHz; the BEM from .cache/bem); the
-    # irregular sea through the Cummins hull adds wave_elevation's record and the
-    # radiation fit's static variables
+    # results.nc of a real 0.05 s run (V/Hz at 2 kHz; the BEM from .cache/bem); both hull
+    # models: the thesis' frequency-domain hull in its regular wave (no radiation
+    # variables), and the irregular sea through the Cummins hull (the default), which adds
+    # wave_elevation's record and the radiation fit's static variables
     from salacia import runner
     from salacia.config import load_config
 

@@ -646,15 +646,20 @@ NEEDS_CUMMINS = "an irregular sea needs [hull] hydrodynamics = cummins"
 
 def test_irregular_sea_needs_the_cummins_hull():
     """The frequency-domain hull (added mass and damping at one frequency) holds for one
-    regular wave only: an irregular sea with it is refused, with cummins accepted."""
-    exc, found = _problems({"sea.model": "jonswap"})
+    regular wave only: an irregular sea with it is refused, with cummins (the default)
+    accepted."""
+    frequency = {"hull.hydrodynamics": "frequency"}
+    exc, found = _problems({**frequency, "sea.model": "jonswap"})
     assert found == {("sea", "model")}
     assert NEEDS_CUMMINS in str(exc)
-    exc, found = _problems({"sea.model": "spectrum"})
+    exc, found = _problems({**frequency, "sea.model": "spectrum"})
     assert ("sea", "model") in found and ("sea", "spectrumFile") in found  # and the file is required
     assert default_config().with_overrides({"sea.model": "regular"}) == default_config()
-    cfg = default_config().with_overrides({"sea.model": "jonswap", "hull.hydrodynamics": "cummins"})
-    assert cfg.sea.model == "jonswap"
+    thesis = default_config().with_overrides(frequency)
+    assert thesis.with_overrides({"sea.model": "regular"}).hull.hydrodynamics == "frequency"
+    for cfg in (default_config().with_overrides({"sea.model": "jonswap"}),
+                default_config().with_overrides({"sea.model": "jonswap", "hull.hydrodynamics": "cummins"})):
+        assert cfg.sea.model == "jonswap" and cfg.hull.hydrodynamics == "cummins"
 
 
 @pytest.mark.parametrize("key, value", [
@@ -713,20 +718,25 @@ def test_missing_or_empty_band_spectrum_file_is_a_config_error(tmp_path):
     exc, found = _problems({"sea.model": "spectrum", "sea.spectrumFile": str(path)})
     assert ("sea", "spectrumFile") in found and "no energy" in str(exc)
     good = _write_spectrum(tmp_path, "# a comment\nomega [rad/s], S [m^2 s/rad]\n\n0.5, 0.0\n0.8, 1.0\n1.5, 0.0\n", "ok.csv")
-    exc, found = _problems({"sea.model": "spectrum", "sea.spectrumFile": str(good)})
-    assert found == {("sea", "model")}  # a valid file: only the coupling refusal
+    cfg = default_config().with_overrides({"sea.model": "spectrum", "sea.spectrumFile": str(good)})
+    assert cfg.sea.spectrum_file == str(good)  # a valid file loads on the (default) Cummins hull
+    exc, found = _problems({"sea.model": "spectrum", "sea.spectrumFile": str(good), "hull.hydrodynamics": "frequency"})
+    assert found == {("sea", "model")}  # on the frequency-domain hull: only the coupling refusal
 
 
 def test_load_time_warnings_repeat_period_and_band():
-    # 2 pi n/(w_max - w_min) = 22 s < duration 300 s: warned (and the model is refused)
+    # 2 pi n/(w_max - w_min) = 22 s < duration 300 s: warned (a warning, the config loads)
     with pytest.warns(SeaDiscretisationWarning, match="repeats after"):
-        _problems({"sea.model": "jonswap", "sea.nComponents": 10})
+        default_config().with_overrides({"sea.model": "jonswap", "sea.nComponents": 10})
     # 0.2-1.0 rad/s holds 62 % of m0 for Tp = 8 s: warned
     with pytest.warns(SeaDiscretisationWarning, match="of the spectrum's m0"):
-        _problems({"sea.model": "jonswap", "sea.omegaMax": 1.0})
+        default_config().with_overrides({"sea.model": "jonswap", "sea.omegaMax": 1.0})
+    # ... also where the config is refused (here: the frequency-domain hull)
+    with pytest.warns(SeaDiscretisationWarning, match="repeats after"):
+        _problems({"sea.model": "jonswap", "sea.nComponents": 10, "hull.hydrodynamics": "frequency"})
     with warnings.catch_warnings():  # the defaults: 2 pi/dw = 449 s > 300 s, band holds > 99 %
         warnings.simplefilter("error")
-        _problems({"sea.model": "jonswap"})
+        default_config().with_overrides({"sea.model": "jonswap"})
 
 
 def test_sea_state_description_reports_the_configured_and_realised_sea():

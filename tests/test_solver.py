@@ -35,9 +35,15 @@ def test_short_run_writes_every_output(tmp_path):
                 "peak_pinion_force_N", "pinion_contact_losses", "load_sharing_spread",
                 "rack_phase_difference_max_m", "beta_observed", "peak_machine_torque_Nm",
                 "peak_torque_over_breakdown", "leg_speed_rms_error_m_s", "energy_regenerated_J",
-                "energy_consumed_J", "hull_heave_initial_amplitude_m", "hull_heave_final_amplitude_m",
+                "energy_consumed_J", "energy_supplied_J", "energy_chopper_J", "energy_copper_loss_J",
+                "energy_airgap_J", "energy_shaft_loss_J", "energy_gear_friction_J", "energy_balance_residual_J",
+                "peak_dc_link_voltage_V", "hull_heave_initial_amplitude_m", "hull_heave_final_amplitude_m",
                 "hull_lift_m"):
         assert key in summary, key
+    # the ideal link: the supply takes the net terminal energy, the books close
+    assert summary["energy_supplied_J"] == pytest.approx(summary["energy_consumed_J"]
+                                                         - summary["energy_regenerated_J"], rel=1e-9)
+    assert abs(summary["energy_balance_residual_J"]) <= 1e-6 * summary["energy_moved_J"]
     assert summary["complete"] is True and summary["t_end_s"] == pytest.approx(1.0)
     assert summary["first_impact_time_s"] is None and summary["impact_count"] == 0
     with open_results(run / "results.nc") as ds:

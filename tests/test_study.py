@@ -130,6 +130,9 @@ def test_shipped_studies_expand_validate_and_skip_invalid_combinations(tmp_path)
     assert fs["law=dtc,strategy=individual"] == 25000 and fs["law=vhz_open,strategy=common_leg"] == 2000
     assert all(Path(c.hull.bem_cache_dir).is_absolute() and Path(c.seabed.curves).is_absolute()
                for c in cs.configs.values())
+    # the thesis' comparisons (§6.2, §6.3, the regular H x T map) keep the thesis'
+    # frequency-domain hull, not the Cummins default
+    assert all(c.hull.hydrodynamics == "frequency" for c in cs.configs.values())
 
     sens = st.load_study(ROOT / "studies" / "sensitivity.ini", output_root=tmp_path)
     assert sens.dims == ("parameter", "variation") and list(sens.coords["variation"]) == ["base", "-20%", "+20%"]
@@ -137,9 +140,11 @@ def test_shipped_studies_expand_validate_and_skip_invalid_combinations(tmp_path)
     cfg = sens.configs["meshStiffness=-20pct"]
     assert cfg.jacking.mesh_stiffness == pytest.approx(1.6e9) and cfg.guides.stiffness == pytest.approx(3.792e8)
     assert sens.configs["gearRatio=+20pct"].jacking.gear_ratio == pytest.approx(3900.0)
+    assert all(c.hull.hydrodynamics == "frequency" for c in sens.configs.values())
 
     wk = st.load_study(ROOT / "studies" / "workability_regular.ini", output_root=tmp_path)
     assert wk.dims == ("sea.waveHeight", "sea.wavePeriod") and len(wk.cases) == 24
+    assert all(c.hull.hydrodynamics == "frequency" for c in wk.configs.values())
     # the id carries a hash of the study, the base config and the command line
     assert st.load_study(ROOT / "studies" / "workability_regular.ini", {"simulation.duration": "10"},
                          output_root=tmp_path).study_id != wk.study_id

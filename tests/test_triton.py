@@ -234,13 +234,15 @@ def test_state_layout_gives_each_leg_its_part_of_every_block():
     assert lay.offsets().n_mech == lay.n_mech and lay.offsets().rotor_speed == b["rotor_speed"].start
 
 
-def test_two_identical_legs_give_each_its_own_equations_and_the_hull_both_loads(model):
+def test_two_identical_legs_give_each_its_own_equations_and_the_hull_both_loads():
     """"How many legs" is data: a plant with the one leg twice (both at the centroid, each
     with its own state block, machines and seabed history) gives each leg exactly the
-    one-leg derivatives, and the hull the sum of both interface loads (eq. 3.12 by hand)."""
+    one-leg derivatives, and the hull the sum of both interface loads (eq. 3.12 by hand:
+    the thesis' frequency-domain hull, whose state has no radiation block to duplicate)."""
     from salacia import hull
 
-    cfg = _cfg(control__law="vhz_closed", control__samplingFrequency=2000)
+    cfg = _cfg(control__law="vhz_closed", control__samplingFrequency=2000, hull__hydrodynamics="frequency")
+    model = build_model(cfg, bem_cache_dir=".cache/bem")
     sim = triton.Simulation(cfg, model, plant.RunOptions(integrator="fast"))
     lay1, P1 = sim.layout, sim.P
     n_x, n_p = lay1.n_x[0], lay1.n_p[0]

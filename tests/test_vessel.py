@@ -18,8 +18,10 @@ from salacia.statics import static_equilibrium
 from salacia.triton import Simulation
 
 #: a four-legged test vessel: 100 m x 40 m box, legs 70 m x 24 m apart (coarse BEM
-#: panels: the statics do not depend on the hull's radiation)
+#: panels and the frequency-domain hull: the statics in still water do not depend on the
+#: hull's radiation, and a Cummins hull of its own would cost this new hull a BEM sweep)
 FOUR_LEGS = {"hull.length": 100.0, "hull.width": 40.0, "hull.mass": 12.0e6, "hull.panelSize": 5.0,
+             "hull.hydrodynamics": "frequency",
              "vessel.legX": "35, 35, -35, -35", "vessel.legY": "12, -12, 12, -12",
              "sea.waveHeight": 0.0, "simulation.allowWaveOscillations": False}
 A_HALF, B_HALF = 35.0, 12.0

@@ -22,9 +22,9 @@ DPI = 60  # small PNGs keep the test fast; size checks scale with it
 #: every figure of a one-leg regular-wave run with the frequency-domain hull (the synthetic
 #: run: DTC control, all variables); vessel_legs is drawn for several legs only, the sea and
 #: hull response spectra for irregular seas, radiation_fit for the Cummins hull
-#: (test_irregular_sea_figures)
+#: (test_irregular_sea_figures), dc_link for [inverter] dcLink = chopper (tests/test_dclink.py)
 IRREGULAR_ONLY = {"sea_spectrum", "hull_response_spectra", "radiation_fit"}
-EXPECTED = {spec.name for spec in neptunus.FIGURES} - {"vessel_legs"} - IRREGULAR_ONLY
+EXPECTED = {spec.name for spec in neptunus.FIGURES} - {"vessel_legs", "dc_link"} - IRREGULAR_ONLY
 
 
 @pytest.fixture(scope="module")

@@ -20,6 +20,8 @@ import json
 import sys
 from pathlib import Path
 
+from readme_block import replace_block
+
 MARKER = "four-legs-table"
 
 
@@ -86,26 +88,13 @@ def main(argv=None) -> int:
     parser.add_argument("--check", action="store_true")
     parser.add_argument("--marker", default=MARKER, help="the table's marker name in the README")
     args = parser.parse_args(argv)
-    start, end = f"<!-- {args.marker}: start -->", f"<!-- {args.marker}: end -->"
     runs = _runs(args.runs)
     if not runs:
         print("no summary.json in " + ", ".join(args.runs), file=sys.stderr)
         return 2
     command = "python tools/readme_four_legs.py " + " ".join(args.runs) + (
         f" --marker {args.marker}" if args.marker != MARKER else "")
-    readme = Path(args.readme)
-    text = readme.read_text(encoding="utf-8").splitlines()
-    try:
-        a, b = text.index(start), text.index(end)
-    except ValueError:
-        print(f"{readme}: markers {start} / {end} not found", file=sys.stderr)
-        return 2
-    new = text[:a + 1] + table(runs, command) + text[b:]
-    if args.check:
-        return 0 if new == text else 1
-    readme.write_text("\n".join(new) + "\n", encoding="utf-8")
-    print(f"{readme}: four-leg table of {len(runs)} run(s) written")
-    return 0
+    return replace_block(Path(args.readme), args.marker, table(runs, command), args.check)
 
 
 if __name__ == "__main__":

@@ -1,23 +1,29 @@
 #!/usr/bin/env python
 """Write the README's results table from a run's summary.json (so it cannot drift from the code).
 
-    .venv/bin/python tools/readme_results.py output/<run-id> [--readme README.md] [--check]
+    .venv/bin/python tools/readme_results.py output/<run-id> [--readme README.md] [--marker NAME] [--check]
 
 Replaces the lines between ``<!-- results-table: start -->`` and ``<!-- results-table: end -->``
-in the README with the table of the run (Salacia's column from ``summary.json``; the
-thesis column is the thesis' Chapter 6 and stays as written here).  ``--check`` only
-compares and exits 1 when the README's table differs from the run's.
+(``--marker NAME``: ``<!-- NAME: start -->`` ...) in the README with the table of the run
+(Salacia's column from ``summary.json``; the thesis column is the thesis' Chapter 6 and
+stays as written here).  The command above the table reproduces the run: a run on the
+thesis' frequency-domain hull (``[hull] hydrodynamics = frequency`` in its config.ini, or
+no such key: runs from before the Cummins hull) gets ``--set hull.hydrodynamics=frequency``,
+the default being the Cummins hull.  ``--check`` only compares and exits 1 when the
+README's table differs from the run's.
 """
 
 from __future__ import annotations
 
 import argparse
+import configparser
 import json
 import sys
 from pathlib import Path
 
-START = "<!-- results-table: start -->"
-END = "<!-- results-table: end -->"
+MARKER = "results-table"
+START = f"<!-- {MARKER}: start -->"
+END = f"<!-- {MARKER}: end -->"
 
 
 def _num(x, unit="", scale=1.0, digits=2):
@@ -74,17 +80,30 @@ def rows(s: dict) -> list[tuple[str, str, str]]:
     ]
 
 
-def table(run_dir: Path) -> str:
+def hull_hydrodynamics(run_dir: Path) -> str:
+    """``[hull] hydrodynamics`` of the run's config.ini; "frequency" where the key is absent
+    (runs from before the Cummins hull, the only model then)."""
+    cp = configparser.ConfigParser(inline_comment_prefixes=(";", "#"), interpolation=None)
+    cp.optionxform = str
+    cp.read(run_dir / "config.ini", encoding="utf-8")
+    return cp.get("hull", "hydrodynamics", fallback="frequency").strip()
+
+
+def table(run_dir: Path, marker: str = MARKER) -> str:
     s = json.loads((run_dir / "summary.json").read_text())
     if not s.get("complete"):
         raise SystemExit(f"error: {run_dir}: the run is incomplete ({s.get('stop_reason')}); use a complete run")
-    lines = [START,
-             f"`.venv/bin/python solver.py --run-id {run_dir.name}`, then "
-             f"`.venv/bin/python tools/readme_results.py output/{run_dir.name}` (this table, "
+    hydro = hull_hydrodynamics(run_dir)
+    hull = ("the thesis' frequency-domain hull" if hydro == "frequency" else "the hull through the Cummins equation")
+    setting = " --set hull.hydrodynamics=frequency" if hydro == "frequency" else ""
+    option = "" if marker == MARKER else f" --marker {marker}"
+    lines = [f"<!-- {marker}: start -->",
+             f"`.venv/bin/python solver.py --run-id {run_dir.name}{setting}`, then "
+             f"`.venv/bin/python tools/readme_results.py output/{run_dir.name}{option}` (this table: {hull}, "
              f"{s['t_end_s']:.0f} s simulated; peaks and counts at every integration step, with their times):", "",
              "| quantity | Salacia | thesis |", "|---|---|---|"]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in rows(s)]
-    lines.append(END)
+    lines.append(f"<!-- {marker}: end -->")
     return "\n".join(lines)
 
 
@@ -92,14 +111,16 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run_dir", type=Path)
     parser.add_argument("--readme", type=Path, default=Path(__file__).resolve().parent.parent / "README.md")
+    parser.add_argument("--marker", default=MARKER, help=f"the table's marker name in the README (default {MARKER})")
     parser.add_argument("--check", action="store_true", help="only compare; exit 1 if the README differs")
     args = parser.parse_args(argv)
+    start, end = f"<!-- {args.marker}: start -->", f"<!-- {args.marker}: end -->"
     text = args.readme.read_text()
-    if START not in text or END not in text:
-        print(f"error: {args.readme}: no '{START}' ... '{END}' markers", file=sys.stderr)
+    if start not in text or end not in text:
+        print(f"error: {args.readme}: no '{start}' ... '{end}' markers", file=sys.stderr)
         return 2
-    a, b = text.index(START), text.index(END) + len(END)
-    new = text[:a] + table(args.run_dir) + text[b:]
+    a, b = text.index(start), text.index(end) + len(end)
+    new = text[:a] + table(args.run_dir, args.marker) + text[b:]
     if args.check:
         return 0 if new == text else 1
     args.readme.write_text(new)
