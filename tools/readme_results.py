@@ -74,9 +74,13 @@ def rows(s: dict) -> list[tuple[str, str, str]]:
          f"{_num(s.get('peak_torque_over_breakdown'))}", "–"),
         ("rack phase difference (relative to the hull, sampled)",
          _num(s.get("rack_phase_difference_max_m"), "mm", 1e-3, 0), "–"),
-        ("energy regenerated / consumed",
+        ("energy per 40 µs sample by sign: regenerated / consumed",
          f"{_num(s.get('energy_regenerated_J'), 'MJ', 1e6, 1)} / "
          f"{_num(s.get('energy_consumed_J'), 'MJ', 1e6, 1)}", "–"),
+        ("net energy from the supply / machine losses (copper + shaft)",
+         (f"{_num(s.get('energy_supplied_J'), 'MJ', 1e6, 1)} / "
+          f"{_num(s['energy_copper_loss_J'] + s['energy_shaft_loss_J'], 'MJ', 1e6, 1)}")
+         if s.get("energy_copper_loss_J") is not None else "– (run before the energy books)", "–"),
     ]
 
 
