@@ -173,13 +173,15 @@ def track_step(t, y, history, P, monitors, ext):
         _raise(ext, k, PEAK_LEG_MOMENT_PITCH, abs(m_j[1] + m_g[1]), t)
         # mechanical losses: tooth friction on the pinions, the shaft loss torque on the rotors
         # (the right-hand side's `plant._leg_rhs` terms), trapezoid since the last step
-        slope = _rack_slope_nb(q.reshape((lg.n_nodes, 6)), th_p, lg.iargs.chord_nodes, lg.iargs.chord_node_z,
-                               lg.iargs.pinion_chord, lg.iargs.pinion_z0, lg.iargs.r_p)
-        tau_fric = _gear_friction_nb(lg.r_pinion * (1.0 + slope) * F_rack, om_p, lg.eta_gear,
-                                     jacking.GEAR_FRICTION_SMOOTHING_SPEED)
+        p_gear = 0.0
+        if lg.eta_gear < 1.0:  # a lossless gearbox (the default) has no friction to book
+            slope = _rack_slope_nb(q.reshape((lg.n_nodes, 6)), th_p, lg.iargs.chord_nodes, lg.iargs.chord_node_z,
+                                   lg.iargs.pinion_chord, lg.iargs.pinion_z0, lg.iargs.r_p)
+            tau_fric = _gear_friction_nb(lg.r_pinion * (1.0 + slope) * F_rack, om_p, lg.eta_gear,
+                                         jacking.GEAR_FRICTION_SMOOTHING_SPEED)
+            p_gear = -np.sum(tau_fric * om_p)
         om_r = y[o.rotor_speed + p0:o.rotor_speed + p0 + n_p]
         tau_loss = _shaft_loss_nb(om_r, lg.tau_loss, machine.LOSS_SMOOTHING_SPEED)
-        p_gear = -np.sum(tau_fric * om_p)
         p_shaft = -np.sum(tau_loss * om_r)
         t_prev = ext.work_prev[k, 0]
         if t_prev == t_prev and t > t_prev:  # not NaN: a step since the last one
