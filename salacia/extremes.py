@@ -41,6 +41,8 @@ import numpy as np
 
 from salacia import jacking, leg
 from salacia import machine
+# the right-hand side's compiled copies of the loss and rack-slope kernels (the same terms)
+from salacia.plant import _gear_friction_nb, _rack_slope_nb, _shaft_loss_nb
 from salacia.plant import leg_interface_forces, observed_leg_state, spudcan_reaction
 
 __all__ = ["Extremes", "LegMonitor", "leg_monitor", "new_extremes", "track_step", "track_machines",
@@ -51,9 +53,6 @@ __all__ = ["Extremes", "LegMonitor", "leg_monitor", "new_extremes", "track_step"
            "MACHINE_DC_VOLTAGE", "WORK_GEAR_FRICTION", "WORK_SHAFT_LOSS", "track_dc_link"]
 
 _leg_moments_nb = nb.njit(cache=True)(jacking.leg_moment_kernel)
-_rack_slope_nb = nb.njit(cache=True)(jacking.rack_slope)
-_gear_friction_nb = nb.njit(cache=True)(jacking.gear_friction_torque)
-_shaft_loss_nb = nb.njit(cache=True)(machine.shaft_loss_torque)
 
 # per-leg peaks (n_legs, N_PEAK)
 PEAK_PENETRATION = 0        # spudcan tip below the seabed [m]
