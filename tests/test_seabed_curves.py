@@ -19,6 +19,8 @@ from salacia import seabed_curves as sbc
 ROOT = Path(__file__).resolve().parents[1]
 CURVES = ROOT / "seabed_curves"
 SPUDCAN = sbc.Spudcan()  # R 8 m, h 2.5 m, underside 13°
+CURVE_ARRAYS = ("p_vertical", "v_vertical", "p_horizontal", "u_horizontal", "h_horizontal",
+                "p_rotational", "theta_rotational", "m_rotational")
 R, ALPHA = 8.0, math.radians(13.0)
 H_CONE = R * math.tan(ALPHA)
 
@@ -152,7 +154,10 @@ def _readme_commands():
 @pytest.mark.parametrize("soil", sorted(sbc.SOILS))
 def test_shipped_curves_equal_the_documented_generator_command(soil, tmp_path, monkeypatch):
     # Reference: the command recorded in the header and listed in seabed_curves/README.md,
-    # run now; byte-for-byte equality so a changed generator cannot leave stale files
+    # run now.  The text (format line, metadata, units header, row and column counts) must
+    # match exactly; the numbers to rtol 1e-12 of each column's largest magnitude: they are
+    # written with 17 significant digits, and a new numpy/scipy may move the last ulp of a
+    # root or an integral (~1e-16 relative), while a changed generator moves them by far more.
     shipped = sbc.load_curves(CURVES / soil)
     command = shipped.metadata["command"]
     assert command in [c.strip() for c in _readme_commands()], command
@@ -161,11 +166,39 @@ def test_shipped_curves_equal_the_documented_generator_command(soil, tmp_path, m
     monkeypatch.chdir(tmp_path)
     assert sbc.main(args) == 0
     for name in sbc.FILE_NAMES.values():
-        assert (tmp_path / "seabed_curves" / soil / name).read_bytes() == (CURVES / soil / name).read_bytes()
+        _assert_same_curve_file(tmp_path / "seabed_curves" / soil / name, CURVES / soil / name)
+
+
+def _assert_same_curve_file(new_path, shipped_path, rtol=1e-12):
+    """Comment and header lines equal; the numeric table equal to ``rtol`` of each column's range."""
+    new_lines = new_path.read_text(encoding="utf-8").splitlines()
+    old_lines = shipped_path.read_text(encoding="utf-8").splitlines()
+    assert len(new_lines) == len(old_lines), new_path.name
+    start = _header_index(old_lines)
+    assert new_lines[:start] == old_lines[:start], new_path.name
+    head_new, head_old = new_lines[start].split(","), old_lines[start].split(",")
+    n_text = sum(1 for cell in head_old if not _is_number(cell))
+    assert head_new[:n_text] == head_old[:n_text], new_path.name
+    np.testing.assert_allclose(np.array(head_new[n_text:], float), np.array(head_old[n_text:], float),
+                               rtol=rtol, err_msg=f"{new_path.name} column axis")
+    table_new = np.array([row.split(",") for row in new_lines[start + 1:]], float)
+    table_old = np.array([row.split(",") for row in old_lines[start + 1:]], float)
+    scale = np.maximum(np.abs(table_old).max(axis=0), np.finfo(float).tiny)
+    np.testing.assert_allclose(table_new / scale, table_old / scale, rtol=0.0, atol=rtol,
+                               err_msg=new_path.name)
+
+
+def _is_number(text):
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def test_generator_command_line_runs_as_module(tmp_path):
-    # Reference: the documented entry point works outside the repository and reloads bit for bit
+    # Reference: the documented entry point works outside the repository; the subprocess's
+    # set equals one generated here to rtol 1e-12 (same libraries, but no bit-for-bit claim)
     import subprocess
     import sys
 
@@ -176,7 +209,9 @@ def test_generator_command_line_runs_as_module(tmp_path):
     assert res.returncode == 0, res.stderr
     loaded = sbc.load_curves(out)
     ref = sbc.generate_curves(sbc.SOILS["soft_clay"], SPUDCAN, 5.0, 21, command=loaded.metadata["command"])
-    assert loaded.equals(ref)
+    assert loaded.metadata == ref.metadata
+    for name in CURVE_ARRAYS:
+        np.testing.assert_allclose(getattr(loaded, name), getattr(ref, name), rtol=1e-12, atol=0.0, err_msg=name)
 
 
 # --------------------------------------------------------------------------- bad files
