@@ -170,7 +170,7 @@ class HullConfig:
     mooring_period: float = param(25.0, "s", "T_moor (eq. 5.3)", lo=0.0, lo_open=True)
     panel_size: float = param(1.0, "m", "BEM panel size (convergence study: docs/hull-bem.md)", lo=0.05, hi=10.0)
     bem_cache_dir: str = param(".cache/bem", "-", "folder of cached BEM results (netCDF), outside git")
-    hydrodynamics: str = param("cummins", "-", "hull radiation: cummins (A∞ plus the radiation memory of the BEM damping over radiationOmegaMax as state-space states; any sea; one BEM sweep per hull and draught, 2-3 min at 1 m panels, cached in bemCacheDir; salacia/radiation.py, docs/hull-bem.md) or frequency (the thesis: added mass and damping at the wave frequency; regular waves only)", choices=("frequency", "cummins"))
+    hydrodynamics: str = param("frequency", "-", "hull radiation: frequency (the thesis: added mass and damping at the wave frequency, one BEM frequency; regular waves only) or cummins (A∞ plus the radiation memory of the BEM damping over radiationOmegaMax as state-space states; any sea; one BEM sweep per hull and draught, 2-3 min at 1 m panels, cached in bemCacheDir; salacia/radiation.py, docs/hull-bem.md; examples/extended_physics.ini)", choices=("frequency", "cummins"))
     radiation_omega_min: float = param(0.1, "rad/s", "lowest BEM frequency of the Cummins grid (B is taken linear to 0 below; finite depth: Capytaine's Green function fails below K d ~ 0.03, 0.05 rad/s at 40 m); also the lowest wave component of an irregular sea", lo=0.01, hi=1.0)
     radiation_omega_step: float = param(0.05, "rad/s", "BEM frequency step of the Cummins grid (radiationOmegaMin..radiationOmegaMax; the memory is resolved up to π/step s)", lo=0.005, hi=0.5)
     radiation_omega_max: float = param(2.0, "rad/s", "highest BEM frequency of the Cummins grid (above it B is continued as ω⁻³ and the hull feels no wave excitation; docs/hull-bem.md: 1 m panels are unreliable above ~2.4 rad/s); must exceed the JONSWAP peak", lo=0.5, hi=8.0)
@@ -257,7 +257,7 @@ class SeabedConfig:
     """[seabed]: spudcan-seabed interface (design §7)."""
 
     curves: str = param("seabed_curves/medium_dense_sand", "-", "folder with seabedVertical.csv, seabedHorizontal.csv, seabedRotational.csv")
-    model: str = param("yield_surface", "-", "contact law: yield_surface (the default: combined V-H-M strain-hardening plasticity, Martin & Houlsby 2001 Model B for clay, Cassidy et al. 2002 Model C for sand; the crater remembered; salacia/seabed_yield.py, docs/seabed-yield-surface.md), virgin (the thesis: virgin soil at every impact) or memory (plastic penetration remembered, per-axis lateral springs)", choices=("virgin", "memory", "yield_surface"))
+    model: str = param("virgin", "-", "contact law: virgin (the thesis: virgin soil at every impact), yield_surface (combined V-H-M strain-hardening plasticity, Martin & Houlsby 2001 Model B for clay, Cassidy et al. 2002 Model C for sand; the crater remembered; salacia/seabed_yield.py, docs/seabed-yield-surface.md; examples/extended_physics.ini) or memory (plastic penetration remembered, per-axis lateral springs)", choices=("virgin", "memory", "yield_surface"))
     origin: str = param("touchdown", "-", "horizontal/rotational curves from the touchdown point or the global origin (thesis)", choices=("touchdown", "global"))
     velocity_band: float = param(0.005, "m/s", "regularisation band of the virgin law's velocity switch", lo=0.0, lo_open=True)
     shear_modulus: float = param(20.0e6, "Pa", "soil shear modulus G (elastic stiffness of the yield_surface and memory laws, K_V = 2GD/(1-ν))", lo=0.0, lo_open=True)
@@ -930,8 +930,9 @@ def _allowed(meta) -> str:
 def default_ini_text(cfg: Config | None = None) -> str:
     """``config.ini`` text of ``cfg`` (default: the base case) with unit, doc and range of every key."""
     cfg = cfg or Config()
-    out = ["; Salacia configuration: the thesis base case (Tables 5.1-5.5, B.3) and our design",
-           "; of the withheld interfaces and control (shared/design/salacia-design.md §6-§9).",
+    out = ["; Salacia configuration: the thesis model (Tables 5.1-5.5, B.3), every extension off;",
+           "; the extensions are in examples/ (extended_physics.ini, jonswap.ini, four_leg_wtiv.ini).",
+           "; The leg-hull interface, seabed interface and control are our design (docs/architecture.md).",
            "; SI units unless a comment says otherwise; each comment: unit, meaning, allowed range.",
            "; Regenerate this file from the schema with: python -m salacia.config > config.ini", ""]
     for name, cls in SECTIONS.items():

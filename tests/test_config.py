@@ -37,10 +37,12 @@ def test_default_file_loads_and_equals_schema_defaults():
     assert cfg.leg.chord_outer_radius == 0.300 and cfg.leg.brace_inner_radius == 0.115
     assert cfg.control.law == "dtc" and cfg.control.strategy == "common_chord"
     assert cfg.control.sampling_frequency == 25000.0 and cfg.simulation.duration == 300.0
-    # the hull through the Cummins equation, the default since it reproduces the regular
-    # case (issue 11; the thesis' model is hydrodynamics = frequency); one BEM set at the
-    # initial draught, the thesis' linear hydrostatics
-    assert cfg.hull.hydrodynamics == "cummins" and cfg.sea.model == "regular"
+    # the thesis model: frequency-domain hull (one BEM frequency), virgin seabed, and every
+    # extension that changes the thesis' answer off (the extensions are in examples/)
+    assert cfg.hull.hydrodynamics == "frequency" and cfg.sea.model == "regular"
+    assert cfg.seabed.model == "virgin" and cfg.leg.hydrodynamics == "none"
+    assert cfg.leg.geometric_stiffness == "none" and cfg.leg.buoyancy == "none"
+    assert cfg.jacking.gear_efficiency == 1.0 and cfg.inverter.dc_link == "ideal"
     assert cfg.hull.draught_sets == 1 and cfg.hull.hydrostatics == "linear"
 
 

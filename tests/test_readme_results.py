@@ -27,9 +27,9 @@ def test_table_is_the_summary_and_check_detects_drift(tmp_path):
 
 
 def test_command_reproduces_the_runs_hull_model_and_a_second_marker(tmp_path):
-    """The command above the table is the run's: the default (Cummins) hull and seabed law
-    need no --set, a run on the thesis' frequency-domain hull gets ``--set
-    hull.hydrodynamics=frequency``, one on the thesis' seabed law ``--set seabed.model=virgin``;
+    """The command above the table is the run's: the default (the thesis' frequency-domain
+    hull, `virgin` seabed) needs no --set, a run on the Cummins hull gets ``--set
+    hull.hydrodynamics=cummins``, one on the yield surface ``--set seabed.model=yield_surface``;
     ``--marker`` writes and checks another table of the same form."""
     run_dir = write_synthetic_run(tmp_path, "synth")
     readme = tmp_path / "README.md"
@@ -37,22 +37,22 @@ def test_command_reproduces_the_runs_hull_model_and_a_second_marker(tmp_path):
     readme.write_text(f"{readme_results.START}\nold\n{readme_results.END}\n\n{other_start}\nold\n{other_end}\n")
     assert readme_results.main([str(run_dir), "--readme", str(readme)]) == 0
     first = readme.read_text().split(other_start)[0]
-    assert "`.venv/bin/python solver.py --run-id synth`" in first and "Cummins" in first
+    assert "`.venv/bin/python solver.py --run-id synth`" in first and "frequency-domain hull" in first
     config = run_dir / "config.ini"
     text = config.read_text()
-    assert text.count("\nhydrodynamics = cummins ") == 1  # [hull]; the [leg] key is "none"
-    config.write_text(text.replace("\nhydrodynamics = cummins ", "\nhydrodynamics = frequency "))
+    assert text.count("\nhydrodynamics = frequency ") == 1  # [hull]; the [leg] key is "none"
+    config.write_text(text.replace("\nhydrodynamics = frequency ", "\nhydrodynamics = cummins "))
     args = [str(run_dir), "--readme", str(readme), "--marker", "other-table"]
     assert readme_results.main(args) == 0
     other = readme.read_text().split(other_start)[1]
-    assert "`.venv/bin/python solver.py --run-id synth --set hull.hydrodynamics=frequency`" in other
-    assert "readme_results.py output/synth --marker other-table`" in other and "frequency-domain hull" in other
+    assert "`.venv/bin/python solver.py --run-id synth --set hull.hydrodynamics=cummins`" in other
+    assert "readme_results.py output/synth --marker other-table`" in other and "Cummins" in other
     assert readme_results.main([*args, "--check"]) == 0
     assert readme_results.main([str(run_dir), "--readme", str(readme), "--check"]) == 1  # its hull changed
     text = config.read_text()
-    assert text.count("\nmodel = yield_surface ") == 1  # [seabed]
-    config.write_text(text.replace("\nmodel = yield_surface ", "\nmodel = virgin "))
+    assert text.count("\nmodel = virgin ") == 1  # [seabed]
+    config.write_text(text.replace("\nmodel = virgin ", "\nmodel = yield_surface "))
     assert readme_results.main(args) == 0
     other = readme.read_text().split(other_start)[1]
-    assert "--run-id synth --set hull.hydrodynamics=frequency --set seabed.model=virgin`" in other
-    assert "`virgin` seabed" in other
+    assert "--run-id synth --set hull.hydrodynamics=cummins --set seabed.model=yield_surface`" in other
+    assert "`yield_surface` seabed" in other

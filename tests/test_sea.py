@@ -646,7 +646,7 @@ NEEDS_CUMMINS = "an irregular sea needs [hull] hydrodynamics = cummins"
 
 def test_irregular_sea_needs_the_cummins_hull():
     """The frequency-domain hull (added mass and damping at one frequency) holds for one
-    regular wave only: an irregular sea with it is refused, with cummins (the default)
+    regular wave only: an irregular sea with it (the default hull) is refused, with cummins
     accepted."""
     frequency = {"hull.hydrodynamics": "frequency"}
     exc, found = _problems({**frequency, "sea.model": "jonswap"})
@@ -657,9 +657,10 @@ def test_irregular_sea_needs_the_cummins_hull():
     assert default_config().with_overrides({"sea.model": "regular"}) == default_config()
     thesis = default_config().with_overrides(frequency)
     assert thesis.with_overrides({"sea.model": "regular"}).hull.hydrodynamics == "frequency"
-    for cfg in (default_config().with_overrides({"sea.model": "jonswap"}),
-                default_config().with_overrides({"sea.model": "jonswap", "hull.hydrodynamics": "cummins"})):
-        assert cfg.sea.model == "jonswap" and cfg.hull.hydrodynamics == "cummins"
+    exc, found = _problems({"sea.model": "jonswap"})  # the default hull is the thesis' one
+    assert found == {("sea", "model")}
+    cfg = default_config().with_overrides({"sea.model": "jonswap", "hull.hydrodynamics": "cummins"})
+    assert cfg.sea.model == "jonswap" and cfg.hull.hydrodynamics == "cummins"
 
 
 @pytest.mark.parametrize("key, value", [

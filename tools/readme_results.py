@@ -8,8 +8,8 @@ Replaces the lines between ``<!-- results-table: start -->`` and ``<!-- results-
 (Salacia's column from ``summary.json``; the thesis column is the thesis' Chapter 6 and
 stays as written here).  The command above the table reproduces the run: every setting of
 `RUN_SETTINGS` in which the run's config.ini differs from today's default gets its
-``--set`` (a run on the thesis' frequency-domain hull ``--set hull.hydrodynamics=frequency``,
-one on the thesis' seabed law ``--set seabed.model=virgin``; a key absent from an
+``--set`` (a run on the Cummins hull ``--set hull.hydrodynamics=cummins``, one on the
+yield-surface seabed ``--set seabed.model=yield_surface``; a key absent from an
 older run's config.ini has the value it had then).  ``--check`` only compares and exits 1 when the
 README's table differs from the run's.
 """
@@ -89,8 +89,8 @@ def rows(s: dict) -> list[tuple[str, str, str]]:
 
 
 #: (section, key): (today's default, the value of a run whose config.ini lacks the key)
-RUN_SETTINGS = {("hull", "hydrodynamics"): ("cummins", "frequency"),   # before the Cummins hull
-                ("seabed", "model"): ("yield_surface", "virgin")}  # before the yield surface
+RUN_SETTINGS = {("hull", "hydrodynamics"): ("frequency", "frequency"),  # absent before the Cummins hull
+                ("seabed", "model"): ("virgin", "virgin")}  # absent before the yield surface
 
 
 def run_settings(run_dir: Path) -> dict:
