@@ -1,13 +1,13 @@
 #!/usr/bin/env python
-"""What each addition of issue 12 changes in the default run (README "Leg and spudcan
-hydrodynamics"): first impact, impact velocity, peak seabed force, peak chord load, the
+"""What each addition of issue 12 changes in the default run (docs/results/extended-physics.md,
+"Leg and spudcan hydrodynamics"): first impact, impact velocity, peak seabed force, peak chord load, the
 first two leg frequencies and the integration's cost, with and without each option.
 
     .venv/bin/python benchmarks/leg_hydro_effects.py [--duration 100] [--variants NAME ...]
     .venv/bin/python benchmarks/leg_hydro_effects.py --speed [--duration 20] [--repeats 3]
 
 Every variant is the default config (`config.ini`: DTC 25 kHz, fast path, waves) on the
-thesis' frequency-domain hull (`THESIS_HULL`, as the README's table was measured) with the
+thesis' frequency-domain hull (`THESIS_HULL`, as the docs' table was measured) with the
 overrides below, run for ``--duration`` simulated seconds (100 s: the first impact is at
 ≈ 54 s; a 300 s run per variant costs ≈ 4-5 min on this 2-core machine) with outputs at
 ``--rate`` (100 Hz).  From the outputs: first impact = first sample with penetration > 0;

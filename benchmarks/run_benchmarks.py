@@ -10,7 +10,8 @@ of the default config (waves, lowering) with the case's control law, sampling fr
 integrator and hull model (`CASES`: dtc-fast, vhz-fast and the rk45 cases on the thesis'
 frequency-domain hull, dtc-fast-cummins the default Cummins hull).  Reported: simulated seconds per wall second of the integration, the
 wall time of the build, and the process' peak resident memory.  The table is printed and
-written to benchmarks/results.md and results.json next to this file.
+written to benchmarks/results.md and results.json next to this file, and between the
+``benchmarks-table`` markers of docs/results/speed.md.
 """
 
 from __future__ import annotations
@@ -135,7 +136,7 @@ def main(argv=None) -> int:
     print(text)
     (HERE / "results.md").write_text(text)
     (HERE / "results.json").write_text(json.dumps(rows, indent=2) + "\n")
-    _write_readme_table(ROOT / "README.md", lines[2:])
+    _write_readme_table(ROOT / "docs" / "results" / "speed.md", lines[2:])
     return 0
 
 
@@ -143,7 +144,7 @@ README_START, README_END = "<!-- benchmarks-table: start -->", "<!-- benchmarks-
 
 
 def _write_readme_table(readme: Path, lines: list[str]) -> None:
-    """The same table in the README between its markers (numbers people read are generated)."""
+    """The same table between its markers in the docs' speed page (numbers people read are generated)."""
     text = readme.read_text(encoding="utf-8").splitlines()
     if README_START not in text or README_END not in text:
         return

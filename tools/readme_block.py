@@ -1,9 +1,36 @@
-"""Replace a generated block of the README between ``<!-- NAME: start -->`` and ``<!-- NAME: end -->``."""
+"""Replace a generated block between ``<!-- NAME: start -->`` and ``<!-- NAME: end -->``.
+
+The blocks live in the README (the thesis comparison) and in the documentation's result
+pages; `BLOCK_FILES` names the file that holds each block, so every tool's default target
+follows its block (`target`).
+"""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: marker name -> the file (relative to the repository root) that holds the block
+BLOCK_FILES = {
+    "results-table": "README.md",
+    "default-results-table": "docs/results/extended-physics.md",
+    "cummins-virgin-results-table": "docs/results/extended-physics.md",
+    "irregular-table": "docs/results/irregular-seas.md",
+    "energy-table": "docs/results/energy.md",
+    "four-legs-table": "docs/results/four-leg-strategies.md",
+    "four-legs-300s-table": "docs/results/four-legs.md",
+    "benchmarks-table": "docs/results/speed.md",
+}
+
+
+def target(marker: str, given: str | Path | None = None) -> Path:
+    """The file a tool writes the block ``marker`` into: ``given`` if set, else the block's
+    file of `BLOCK_FILES` (the README for a marker not listed there)."""
+    if given is not None:
+        return Path(given)
+    return ROOT / BLOCK_FILES.get(marker, "README.md")
 
 
 def replace_block(readme: Path, marker: str, lines: list[str], check: bool) -> int:

@@ -1,12 +1,13 @@
 #!/usr/bin/env python
-"""Write the README's drive-energy table from runs' summary.json (so it cannot drift from the code).
+"""Write the drive-energy table from runs' summary.json (so it cannot drift from the code).
 
-    .venv/bin/python tools/readme_energy.py output/<run> [...] [--readme README.md] [--check]
+    .venv/bin/python tools/readme_energy.py output/<run> [...] [--readme FILE] [--check]
         [--marker energy-table]
 
-One column per run: the energy books of `salacia.drive_energy` (summary.json's
+The block lives in docs/results/energy.md (`readme_block.BLOCK_FILES`), the default
+``--readme``.  One column per run: the energy books of `salacia.drive_energy` (summary.json's
 ``energy_*_J``), the DC bus's exact peak and the timeline.  ``--check`` only compares and
-exits 1 when the README differs.
+exits 1 when the file differs.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import json
 import sys
 from pathlib import Path
 
-from readme_block import replace_block
+from readme_block import replace_block, target
 
 MARKER = "energy-table"
 
@@ -76,7 +77,8 @@ def table(runs: list[Path], command: str) -> list[str]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", type=Path)
-    parser.add_argument("--readme", default="README.md", type=Path)
+    parser.add_argument("--readme", "--file", dest="readme", default=None, type=Path,
+                        help="file holding the block (default: the block's page, readme_block.BLOCK_FILES)")
     parser.add_argument("--check", action="store_true")
     parser.add_argument("--marker", default=MARKER)
     args = parser.parse_args(argv)
@@ -86,7 +88,7 @@ def main(argv=None) -> int:
         return 2
     command = "python tools/readme_energy.py " + " ".join(str(r) for r in args.runs) + (
         f" --marker {args.marker}" if args.marker != MARKER else "")
-    return replace_block(args.readme, args.marker, table(args.runs, command), args.check)
+    return replace_block(target(args.marker, args.readme), args.marker, table(args.runs, command), args.check)
 
 
 if __name__ == "__main__":

@@ -1,13 +1,16 @@
 #!/usr/bin/env python
-"""Write the README's four-leg table from runs' summary.json (so it cannot drift from the code).
+"""Write the four-leg tables from runs' summary.json (so they cannot drift from the code).
 
-    .venv/bin/python tools/readme_four_legs.py output/<run-or-study> [...] [--readme README.md] [--check]
+    .venv/bin/python tools/readme_four_legs.py output/<run-or-study> [...] [--readme FILE] [--check]
         [--marker four-legs-table]
+
+``four-legs-table`` lives in docs/results/four-leg-strategies.md, ``four-legs-300s-table`` in
+docs/results/four-legs.md (`readme_block.BLOCK_FILES`): the default ``--readme``.
 
 Every folder given that holds a ``summary.json`` is one row; a folder without one (a study,
 ``output/<study-id>/``) contributes its case folders, in their order.  The table replaces the
 lines between ``<!-- four-legs-table: start -->`` and ``<!-- four-legs-table: end -->``
-(another table: ``--marker NAME``); ``--check`` only compares and exits 1 when the README
+(another table: ``--marker NAME``); ``--check`` only compares and exits 1 when the file
 differs.  The row's name is the folder's, its strategy and levelling gain (and an
 irregular sea) from the run's ``config.ini``.
 """
@@ -20,7 +23,7 @@ import json
 import sys
 from pathlib import Path
 
-from readme_block import replace_block
+from readme_block import replace_block, target
 
 MARKER = "four-legs-table"
 
@@ -84,9 +87,10 @@ def table(runs: list[Path], command: str) -> list[str]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+")
-    parser.add_argument("--readme", default="README.md")
+    parser.add_argument("--readme", "--file", dest="readme", default=None,
+                        help="file holding the block (default: the block's page, readme_block.BLOCK_FILES)")
     parser.add_argument("--check", action="store_true")
-    parser.add_argument("--marker", default=MARKER, help="the table's marker name in the README")
+    parser.add_argument("--marker", default=MARKER, help="the table's marker name")
     args = parser.parse_args(argv)
     runs = _runs(args.runs)
     if not runs:
@@ -94,7 +98,7 @@ def main(argv=None) -> int:
         return 2
     command = "python tools/readme_four_legs.py " + " ".join(args.runs) + (
         f" --marker {args.marker}" if args.marker != MARKER else "")
-    return replace_block(Path(args.readme), args.marker, table(runs, command), args.check)
+    return replace_block(target(args.marker, args.readme), args.marker, table(runs, command), args.check)
 
 
 if __name__ == "__main__":

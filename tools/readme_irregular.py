@@ -1,7 +1,10 @@
 #!/usr/bin/env python
-"""Write the README's irregular-sea table from the runs' summary.json files (issue 11).
+"""Write the irregular-sea table from the runs' summary.json files (issue 11).
 
-    .venv/bin/python tools/readme_irregular.py output/<run> [output/<run> ...] [--readme README.md] [--check]
+    .venv/bin/python tools/readme_irregular.py output/<run> [output/<run> ...] [--readme FILE] [--check]
+
+The block lives in docs/results/irregular-seas.md (`readme_block.BLOCK_FILES`), the default
+``--readme``.
 
 One column per run (its sea state and hull hydrodynamics from the run's config.ini), the
 rows the timeline and the peaks an engineer checks first.  Replaces the lines between
@@ -16,6 +19,10 @@ import configparser
 import json
 import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from readme_block import target  # noqa: E402
 
 START = "<!-- irregular-table: start -->"
 END = "<!-- irregular-table: end -->"
@@ -88,9 +95,11 @@ def table(runs: list[Path]) -> str:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", type=Path)
-    p.add_argument("--readme", type=Path, default=Path(__file__).resolve().parents[1] / "README.md")
+    p.add_argument("--readme", "--file", dest="readme", type=Path, default=None,
+                   help="file holding the block (default: docs/results/irregular-seas.md)")
     p.add_argument("--check", action="store_true")
     a = p.parse_args(argv)
+    a.readme = target("irregular-table", a.readme)
     text = a.readme.read_text()
     if START not in text or END not in text:
         print(f"{a.readme}: markers {START} ... {END} not found", file=sys.stderr)

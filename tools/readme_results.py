@@ -1,17 +1,20 @@
 #!/usr/bin/env python
-"""Write the README's results table from a run's summary.json (so it cannot drift from the code).
+"""Write a results table from a run's summary.json (so it cannot drift from the code).
 
-    .venv/bin/python tools/readme_results.py output/<run-id> [--readme README.md] [--marker NAME] [--check]
+    .venv/bin/python tools/readme_results.py output/<run-id> [--readme FILE] [--marker NAME] [--check]
 
 Replaces the lines between ``<!-- results-table: start -->`` and ``<!-- results-table: end -->``
-(``--marker NAME``: ``<!-- NAME: start -->`` ...) in the README with the table of the run
-(Salacia's column from ``summary.json``; the thesis column is the thesis' Chapter 6 and
-stays as written here).  The command above the table reproduces the run: every setting of
-`RUN_SETTINGS` in which the run's config.ini differs from today's default gets its
-``--set`` (a run on the Cummins hull ``--set hull.hydrodynamics=cummins``, one on the
-yield-surface seabed ``--set seabed.model=yield_surface``; a key absent from an
-older run's config.ini has the value it had then).  ``--check`` only compares and exits 1 when the
-README's table differs from the run's.
+(``--marker NAME``: ``<!-- NAME: start -->`` ...) with the table of the run (Salacia's column
+from ``summary.json``; the thesis column is the thesis' Chapter 6 and stays as written
+here).  The file is the one that holds the block (`readme_block.BLOCK_FILES`): the README
+for ``results-table`` (the thesis comparison), docs/results/extended-physics.md for
+``default-results-table`` and ``cummins-virgin-results-table``; ``--readme`` names another.
+The command above the table reproduces the run: every setting of `RUN_SETTINGS` in which
+the run's config.ini differs from today's default gets its ``--set`` (a run on the Cummins
+hull ``--set hull.hydrodynamics=cummins``, one on the yield-surface seabed ``--set
+seabed.model=yield_surface``; a key absent from an older run's config.ini has the value it
+had then).  ``--check`` only compares and exits 1 when the file's table differs from the
+run's.
 """
 
 from __future__ import annotations
@@ -21,6 +24,10 @@ import configparser
 import json
 import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from readme_block import target  # noqa: E402
 
 MARKER = "results-table"
 START = f"<!-- {MARKER}: start -->"
@@ -130,10 +137,12 @@ def table(run_dir: Path, marker: str = MARKER) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run_dir", type=Path)
-    parser.add_argument("--readme", type=Path, default=Path(__file__).resolve().parent.parent / "README.md")
-    parser.add_argument("--marker", default=MARKER, help=f"the table's marker name in the README (default {MARKER})")
-    parser.add_argument("--check", action="store_true", help="only compare; exit 1 if the README differs")
+    parser.add_argument("--readme", "--file", dest="readme", type=Path, default=None,
+                        help="file holding the block (default: the block's file, readme_block.BLOCK_FILES)")
+    parser.add_argument("--marker", default=MARKER, help=f"the table's marker name (default {MARKER})")
+    parser.add_argument("--check", action="store_true", help="only compare; exit 1 if the file differs")
     args = parser.parse_args(argv)
+    args.readme = target(args.marker, args.readme)
     start, end = f"<!-- {args.marker}: start -->", f"<!-- {args.marker}: end -->"
     text = args.readme.read_text()
     if start not in text or end not in text:

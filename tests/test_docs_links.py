@@ -1,0 +1,207 @@
+"""The repository stands alone: nothing points outside it (issue 27).
+
+A clone has no *shared* folder (the development workspace's, where the design notes and the
+thesis text lived): no text file may cite a path under it, nor a section of the design notes
+("design" and a section sign), and no relative Markdown link may point at a file that does not exist.  The
+thesis is cited as a bibliographic reference (README.md, "Citing") instead.
+
+Which files are checked:
+
+- `CHECKED`: the README, the changelog, the documentation (its pages and its Sphinx
+  configuration and extension), tools, benchmarks, studies, examples and the seabed curves'
+  README.
+- `TO_ADD_ONCE_FIXED`: the package's sources, the top-level scripts, ``config.ini`` and the
+  tests still cite the design notes (``salacia/results.py`` a path into the shared folder). They
+  are being edited elsewhere; once their citations are replaced by the docs pages that now
+  hold that material (``docs/theory/...``), move these patterns into `CHECKED`.
+- `DESIGN_CITATIONS_ONCE_FIXED`: ``examples/*.ini`` are written by ``tools/make_examples.py``
+  from the schema's docstrings in ``salacia/config.py``, which still cite design sections; they
+  are checked for shared-folder paths now and for design citations once config.py is fixed
+  (then empty this tuple).
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+from urllib.parse import unquote
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: text files checked for paths outside the repository (glob patterns from the root)
+CHECKED = (
+    "README.md",
+    "CHANGELOG.md",
+    "docs/**/*.md",
+    "docs/*.py",
+    "docs/_ext/*.py",
+    "tools/*.py",
+    "benchmarks/*.md",
+    "benchmarks/*.py",
+    "studies/*.ini",
+    "examples/*.ini",
+    "seabed_curves/README.md",
+    ".ci/run",
+    "pyproject.toml",
+)
+
+#: to move into CHECKED once their design-note citations are replaced
+TO_ADD_ONCE_FIXED = (
+    "config.ini",
+    "solver.py",
+    "study.py",
+    "visualiser.py",
+    "animator.py",
+    "validation_figures.py",
+    "salacia/*.py",
+    "tests/*.py",
+)
+
+#: checked for shared-folder paths now, for design-note citations once salacia/config.py is fixed
+DESIGN_CITATIONS_ONCE_FIXED = ("examples/*.ini",)
+
+#: a path under the development workspace's shared folder (written so that this file holds no
+#: such path itself)
+SHARED_PATH = re.compile(r"(?<![\w-])shared" + "/")
+#: a section of the former design notes: "design", a section sign, a number
+DESIGN_CITATION = re.compile("design \u00a7\\s*\\d")
+
+#: folders never checked (build output, generated pages, environments)
+IGNORED_PARTS = {"_build", "_generated", ".venv", "output", ".cache", "__pycache__", ".git"}
+
+
+def _repository_files() -> set[Path]:
+    """Tracked files plus untracked ones git does not ignore (new pages before their commit);
+    every file under the root when git is unavailable."""
+    try:
+        out = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+                             cwd=ROOT, capture_output=True, text=True, check=True).stdout
+        return {ROOT / line for line in out.splitlines() if line}
+    except (OSError, subprocess.CalledProcessError):
+        return {p for p in ROOT.rglob("*") if p.is_file()}
+
+
+FILES = _repository_files()
+
+
+def _matching(patterns) -> list[Path]:
+    out = set()
+    for pattern in patterns:
+        for path in ROOT.glob(pattern):
+            if path.is_file() and path in FILES and not IGNORED_PARTS.intersection(path.relative_to(ROOT).parts):
+                out.add(path)
+    return sorted(out)
+
+
+def _rel(path: Path) -> str:
+    return path.relative_to(ROOT).as_posix()
+
+
+def _hits(paths, pattern) -> list[str]:
+    hits = []
+    for path in paths:
+        text = path.read_text(encoding="utf-8", errors="replace")
+        for number, line in enumerate(text.splitlines(), 1):
+            if pattern.search(line):
+                hits.append(f"{_rel(path)}:{number}: {line.strip()[:120]}")
+    return hits
+
+
+def test_the_checked_files_exist():
+    """Every pattern of CHECKED finds files (a renamed folder would silently check nothing)."""
+    empty = [pattern for pattern in CHECKED if not _matching([pattern])]
+    assert not empty, f"patterns matching no file: {empty}"
+
+
+def test_no_path_under_shared():
+    hits = _hits(_matching(CHECKED), SHARED_PATH)
+    assert not hits, "paths outside the repository (the shared folder is not in a clone):\n" + "\n".join(hits)
+
+
+def test_no_citation_of_the_design_notes():
+    pending = set(_matching(DESIGN_CITATIONS_ONCE_FIXED))
+    hits = _hits([p for p in _matching(CHECKED) if p not in pending], DESIGN_CITATION)
+    assert not hits, ("citations of design notes the repository does not contain; cite the docs page "
+                      "instead (docs/theory/...):\n" + "\n".join(hits))
+
+
+_FENCE = re.compile(r"^(```|~~~).*?^\1[^\n]*$", re.M | re.S)
+_CODE_SPAN = re.compile(r"(`+)(?:(?!\1).)+?\1", re.S)
+#: inline Markdown links and images: [text](target) / ![alt](target), target without spaces
+_LINK = re.compile(r"!?\[(?:[^\[\]]|\[[^\[\]]*\])*\]\(\s*<?([^()\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
+
+
+def markdown_links(text: str) -> list[str]:
+    """The targets of the inline links and images of a Markdown text, outside code."""
+    text = _FENCE.sub("", text)
+    text = _CODE_SPAN.sub("", text)
+    return _LINK.findall(text)
+
+
+def _broken_links(path: Path) -> list[str]:
+    broken = []
+    for target in markdown_links(path.read_text(encoding="utf-8")):
+        if re.match(r"^[a-zA-Z][a-zA-Z0-9+.-]*:", target) or target.startswith("#"):
+            continue  # a URL (https:, mailto:) or an anchor on the same page
+        file_part = unquote(target.split("#", 1)[0].split("?", 1)[0])
+        if not file_part:
+            continue
+        if file_part.startswith("/"):
+            # MyST: a path from the documentation's source folder
+            resolved = ROOT / "docs" / file_part.lstrip("/")
+        else:
+            resolved = (path.parent / file_part).resolve()
+        if not resolved.exists():
+            broken.append(f"{_rel(path)}: ({target})")
+    return broken
+
+
+MARKDOWN = [p for p in _matching(CHECKED) if p.suffix == ".md"]
+
+
+def test_markdown_link_parser():
+    text = ("see [a](docs/x.md) and ![fig](f.png \"title\") and [u](https://x.org/a_(b)) and\n"
+            "`[not](code.md)` and [anchor](#here) and [with anchor](y.md#sec)\n"
+            "```\n[fenced](nope.md)\n```\n")
+    assert markdown_links(text) == ["docs/x.md", "f.png", "#here", "y.md#sec"]
+
+
+@pytest.mark.parametrize("path", MARKDOWN, ids=_rel)
+def test_relative_links_point_at_existing_files(path):
+    broken = _broken_links(path)
+    assert not broken, "links to files that do not exist:\n" + "\n".join(broken)
+
+
+def test_generated_pages_link_to_existing_pages():
+    """The config reference turns the schema's design-note citations into links to the docs
+    pages that now hold them (docs/_ext/salacia_docs.py): those pages exist."""
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    try:
+        import salacia_docs
+    finally:
+        sys.path.pop(0)
+    missing = [target for _, target in salacia_docs.DESIGN_SECTIONS.values()
+               if not (ROOT / "docs" / target.lstrip("/")).is_file()]
+    assert not missing, missing
+
+
+def test_every_generated_block_is_in_the_file_its_tool_writes():
+    """Each result table's markers are in the file that tools/readme_block.BLOCK_FILES names,
+    so the tools' default target follows the block."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        import readme_block
+    finally:
+        sys.path.pop(0)
+    missing = []
+    for marker, name in readme_block.BLOCK_FILES.items():
+        text = (ROOT / name).read_text(encoding="utf-8")
+        if f"<!-- {marker}: start -->" not in text or f"<!-- {marker}: end -->" not in text:
+            missing.append(f"{marker} not in {name}")
+    assert not missing, missing
+    assert readme_block.target("results-table") == ROOT / "README.md"
+    assert readme_block.target("energy-table", "other.md") == Path("other.md")
