@@ -12,11 +12,28 @@ drive protection tripped (summary.json says why); 4 the output could not be writ
 
 from __future__ import annotations
 
-import argparse
+import os
+import signal
 import sys
 
-from salacia.config import ConfigError, check_run, load_config, overridden_keys
-from salacia.interrupts import Interrupted, SignalGuard, exit_status
+
+def _stop_at_once(signum, frame):
+    """SIGINT/SIGTERM while solver.py imports its modules, before `main` installs its
+    `salacia.interrupts.SignalGuard`: nothing has started, so one line and exit now (an
+    exception raised inside an import can come out as another error, or a traceback)."""
+    os.write(2, f"stopped: interrupted by {signal.Signals(signum).name} before the run started; "
+                "nothing was written\n".encode())
+    os._exit(128 + signum)
+
+
+if __name__ == "__main__":  # first, before any import that may take a while (numpy)
+    for _signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(_signum, _stop_at_once)
+
+import argparse  # noqa: E402
+
+from salacia.config import ConfigError, check_run, load_config, overridden_keys  # noqa: E402
+from salacia.interrupts import Interrupted, SignalGuard, exit_status  # noqa: E402
 
 EXIT_BAD_INPUT, EXIT_OUTPUT = 2, 4
 
@@ -106,4 +123,8 @@ def _run(args) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    # the run has said how it ended: a signal from here (interpreter shutdown) only ends the process
+    for _signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(_signum, signal.SIG_DFL)
+    sys.exit(status)

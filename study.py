@@ -32,7 +32,7 @@ from solver import parse_overrides  # noqa: E402
 def _run(argv: list[str]) -> int:
     from salacia.config import ConfigError
     from salacia.study import StudyError, load_study
-    from salacia.study_runner import StudyLocked, run_study
+    from salacia.study_runner import StudyLocked, check_study_dir, run_study
 
     parser = argparse.ArgumentParser(prog="study.py", description=__doc__.splitlines()[0],
                                      epilog="python study.py plot STUDY_ID [--output-dir DIR] draws the figures")
@@ -57,6 +57,8 @@ def _run(argv: list[str]) -> int:
         if args.duration is not None:
             overrides["simulation.duration"] = str(args.duration)
         study = load_study(args.study_file, overrides, args.output_dir)
+        # before anything is created: a file in the way, a read-only folder, a full disk
+        check_study_dir(study, "--output-dir" if args.output_dir is not None else "[output] directory")
     except ConfigError as exc:
         print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

@@ -1,4 +1,4 @@
-"""The 3D animation of a run: hull box, truss leg (deformation magnified) and spudcan (design §10).
+"""The 3D animation of a run: hull box, truss leg (deformation magnified) and spudcan (docs/user-guide/outputs.md).
 
 `render_animation` reads a `neptunus.Run` and writes an MP4 (ffmpeg: the binary bundled by
 imageio-ffmpeg, `ffmpeg_executable`) or a GIF; the

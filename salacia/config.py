@@ -4,7 +4,7 @@ Each section of ``config.ini`` maps onto one frozen dataclass below; each key ma
 onto one field (the key ``waveHeight`` onto the field ``wave_height``).  A field's
 metadata carries its unit, its allowed range or choices and a one-line doc; the
 dataclass defaults are the thesis base case (Tables 5.1-5.5, B.3) plus our own design
-of the withheld interfaces and control (design §6-§9).
+of the withheld interfaces and control (docs/theory/).
 
 Every problem in a file is collected and reported at once in one `ConfigError`
 that names section, key, value and what is allowed.  Unknown sections or keys and
@@ -20,6 +20,7 @@ from __future__ import annotations
 import configparser
 import math
 import re
+import warnings
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Mapping
@@ -75,6 +76,46 @@ class ConfigError(ValueError):
         super().__init__(text)
 
 
+class InputWarning(UserWarning):
+    """An input that runs but is doubtful (e.g. a wave shorter than the hull's BEM panels
+    resolve): shown as one line ``warning: ...`` on stderr (`_one_line_warning`)."""
+
+
+_python_formatwarning = warnings.formatwarning
+#: Salacia's input warnings besides `InputWarning` (defined where the model needs them)
+_ONE_LINE_WARNINGS = ("salacia.sea.SeaDiscretisationWarning",)
+
+
+def _one_line_warning(message, category, filename, lineno, line=None):
+    """``warning: <message>`` for Salacia's input warnings, Python's own format (file, line
+    and source line) for every other warning."""
+    if issubclass(category, InputWarning) or f"{category.__module__}.{category.__qualname__}" in _ONE_LINE_WARNINGS:
+        return f"warning: {message}\n"
+    return _python_formatwarning(message, category, filename, lineno, line)
+
+
+warnings.formatwarning = _one_line_warning
+#: module name under which the warnings of a config that is refused anyway are issued: they
+#: are ignored by default (the refusal is the one line on stderr) but still seen by
+#: ``pytest.warns`` and ``python -W always``
+_REFUSED_MODULE = "salacia.config.refused"
+warnings.filterwarnings("ignore", module=re.escape(_REFUSED_MODULE) + "$")
+
+
+#: where the config checks' warnings are issued from: one registry, so that a check made
+#: twice (solver.py and the runner call `check_run`) says it once
+_WARNING_REGISTRY: dict = {}
+
+
+def _issue_warnings(notes, refused: bool) -> None:
+    """Issue the ``(message, category)`` warnings of a check, each once per process; as
+    `_REFUSED_MODULE` (not printed) when the config is refused."""
+    for message, category in notes:
+        warnings.warn_explicit(message, category, "salacia/config.py", 0,
+                               module=_REFUSED_MODULE if refused else __name__,
+                               registry=None if refused else _WARNING_REGISTRY)
+
+
 # --------------------------------------------------------------------------- schema
 
 
@@ -122,7 +163,7 @@ class SimulationConfig:
 
 @dataclass(frozen=True)
 class OutputConfig:
-    """[output]: what a run writes (design §10)."""
+    """[output]: what a run writes (docs/user-guide/outputs.md)."""
 
     directory: str = param("output", "-", "folder holding output/<run-id>/")
     rate: float = param(20.0, "Hz", "output sample rate of results.nc", lo=0.0, lo_open=True, hi=1e6)
@@ -221,7 +262,7 @@ class LegConfig:
 
 @dataclass(frozen=True)
 class JackingConfig:
-    """[jacking]: rack-and-pinion jacking systems (design §6)."""
+    """[jacking]: rack-and-pinion jacking systems (docs/theory/jack-house.md)."""
 
     n_levels: int = param(3, "-", "pinion levels per chord (2 opposed pinions each)", lo=1, hi=10)
     level_heights: tuple = param((9.0, 10.5, 12.0), "m", "height of each pinion level above the keel, ascending")
@@ -241,20 +282,20 @@ class JackingConfig:
 
 @dataclass(frozen=True)
 class GuidesConfig:
-    """[guides]: upper and lower leg guides (design §6)."""
+    """[guides]: upper and lower leg guides (docs/theory/jack-house.md)."""
 
     lower_height: float = param(0.0, "m", "lower guide above the keel", lo=-50.0, hi=100.0)
     upper_height: float = param(16.0, "m", "upper guide above the keel", lo=-50.0, hi=100.0)
     clearance: float = param(0.0, "m", "clearance per side (0: guides in contact, observed beta 0.71 as the thesis 0.6; 0.01 makes the pinions carry ~all of the leg moment, docs/jacking.md)", lo=0.0)
     stiffness: float = param(0.0, "N/m", "k_guide per chord and direction (0: derive from design_beta)", lo=0.0)
     design_beta: float = param(0.6, "-", "design jacking share of the leg moment β (DNV 0.4-0.8)", lo=0.0, lo_open=True, hi=1.0, hi_open=True)
-    beta_basis: str = param("rigid_leg", "-", "k_guide from designBeta on a rigid leg (design §6 estimate) or calibrated on the FE leg in the jack house (fe_leg; see docs/jacking.md)", choices=("rigid_leg", "fe_leg"))
+    beta_basis: str = param("rigid_leg", "-", "k_guide from designBeta on a rigid leg (rigid-leg estimate, docs/theory/jack-house.md) or calibrated on the FE leg in the jack house (fe_leg; see docs/jacking.md)", choices=("rigid_leg", "fe_leg"))
     damping_ratio: float = param(0.02, "-", "guide contact damping ratio (contact only, never pulls)", lo=0.0, hi=2.0)
 
 
 @dataclass(frozen=True)
 class SeabedConfig:
-    """[seabed]: spudcan-seabed interface (design §7)."""
+    """[seabed]: spudcan-seabed interface (docs/theory/seabed.md)."""
 
     curves: str = param("seabed_curves/medium_dense_sand", "-", "folder with seabedVertical.csv, seabedHorizontal.csv, seabedRotational.csv")
     model: str = param("virgin", "-", "contact law: virgin (the thesis: virgin soil at every impact), yield_surface (combined V-H-M strain-hardening plasticity, Martin & Houlsby 2001 Model B for clay, Cassidy et al. 2002 Model C for sand; the crater remembered; salacia/seabed_yield.py, docs/seabed-yield-surface.md; examples/extended_physics.ini) or memory (plastic penetration remembered, per-axis lateral springs)", choices=("virgin", "memory", "yield_surface"))
@@ -268,7 +309,7 @@ class SeabedConfig:
 
 @dataclass(frozen=True)
 class MachineConfig:
-    """[machine]: induction machine data sheet (design §8), one machine per pinion."""
+    """[machine]: induction machine data sheet (docs/theory/machine.md), one machine per pinion."""
 
     rated_power: float = param(55.0e3, "W", "rated shaft power", lo=0.0, lo_open=True)
     rated_voltage: float = param(400.0, "V", "rated line-to-line rms voltage", lo=0.0, lo_open=True)
@@ -286,7 +327,7 @@ class MachineConfig:
 
 @dataclass(frozen=True)
 class InverterConfig:
-    """[inverter]: two-level voltage source inverters (design §9)."""
+    """[inverter]: two-level voltage source inverters (docs/theory/control.md)."""
 
     dc_voltage: float = param(560.0, "V", "DC-link voltage v_DC: the ideal source's voltage (dcLink = ideal) or the diode front end's no-load DC voltage V_0 (dcLink = chopper)", lo=0.0, lo_open=True)
     modulation: str = param("sinusoidal", "-", "V/Hz output: ideal sine (thesis) or sine-triangle carrier PWM", choices=("sinusoidal", "pwm"))
@@ -301,7 +342,7 @@ class InverterConfig:
 
 @dataclass(frozen=True)
 class ControlConfig:
-    """[control]: jacking control law and multi-machine strategy (design §9)."""
+    """[control]: jacking control law and multi-machine strategy (docs/theory/control.md)."""
 
     law: str = param("dtc", "-", "control law", choices=("vhz_open", "vhz_closed", "dtc"))
     strategy: str = param("common_chord", "-", "which machines share a speed loop: single_inverter (one V/Hz inverter feeds every machine), common_vessel (one loop), common_leg (one per leg), common_chord (one per chord), individual (one per machine); with one leg common_vessel = common_leg", choices=("single_inverter", "common_vessel", "common_leg", "common_chord", "individual"))
@@ -491,9 +532,12 @@ def _check_range(cls_field, value) -> str | None:
     return None
 
 
-def _cross_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
-    """Checks that involve more than one key."""
+def _cross_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, Any, str]]:
+    """Checks that involve more than one key; ``overridden`` (the ``(section, camelKey)``
+    pairs set by overrides) picks which of the keys of a relation a problem names.  The
+    warnings found on the way are issued at the end, not printed when there are problems."""
     p = []
+    notes = []  # (message, warning category)
     leg = cfg.leg
     if leg.chord_inner_radius >= leg.chord_outer_radius:
         p.append(("leg", "chordInnerRadius", leg.chord_inner_radius,
@@ -517,6 +561,8 @@ def _cross_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
                   f"jack house spans more than the leg length {leg_length:g} m"))
     if cfg.machine.poles % 2:
         p.append(("machine", "poles", cfg.machine.poles, "must be even"))
+    else:
+        p.extend(_machine_checks(cfg, overridden))
     ctl = cfg.control
     if ctl.strategy == "single_inverter" and ctl.law == "dtc":
         p.append(("control", "strategy", ctl.strategy,
@@ -562,8 +608,212 @@ def _cross_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
     for t0, t1 in cfg.output.full_rate_windows:
         if t1 <= t0:
             p.append(("output", "fullRateWindows", f"{t0}-{t1}", "each window needs t1 > t0"))
-    p.extend(_sea_checks(cfg))
+    p.extend(_output_checks(cfg))
+    if draught is not None and draught < min(hull.height, sea.water_depth):
+        p.extend(_bem_input_checks(cfg, overridden))
+    p.extend(_sea_checks(cfg, notes))
     p.extend(_vessel_checks(cfg))
+    _issue_warnings(notes, refused=bool(p))
+    return p
+
+
+def _pick(section: str, candidates, default: str, overridden) -> str:
+    """The key of ``candidates`` an override set, else ``default``: a relation between keys
+    is refused under the key the user changed."""
+    return next((key for key in candidates if (section, key) in overridden), default)
+
+
+def _down(x: float) -> str:
+    """``x`` to 4 significant digits, rounded down (an upper bound stated as allowed)."""
+    if not (math.isfinite(x) and x > 0.0):
+        return f"{x:g}"
+    scale = 10.0 ** (math.floor(math.log10(x)) - 3)
+    return f"{math.floor(x / scale * (1 + 1e-12)) * scale:.6g}"
+
+
+def _up(x: float) -> str:
+    """``x`` to 4 significant digits, rounded up (a lower bound stated as allowed)."""
+    if not (math.isfinite(x) and x > 0.0):
+        return f"{x:g}"
+    scale = 10.0 ** (math.floor(math.log10(x)) - 3)
+    return f"{math.ceil(x / scale * (1 - 1e-12)) * scale:.6g}"
+
+
+def _output_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
+    """[output]: a folder to write in (the rate against f_s: `_output_rate_problem`)."""
+    p = []
+    out = cfg.output
+    if not out.directory.strip():
+        p.append(("output", "directory", out.directory,
+                  "required: the folder that holds the run folders (e.g. output); empty would write them "
+                  "into the current folder"))
+    return p
+
+
+def _output_rate_problem(cfg: Config) -> tuple[str, str, Any, str] | None:
+    """``[output] rate`` above the controller sampling frequency f_s: an output sample is taken
+    at a controller sample (every round(f_s/rate) samples), so results.nc would get f_s."""
+    out, f_s = cfg.output, cfg.control.sampling_frequency
+    if out.rate <= f_s:
+        return None
+    return ("output", "rate", out.rate,
+            f"above the controller sampling frequency [control] samplingFrequency = {f_s:g} Hz, the fastest "
+            f"results.nc can be written (one sample per controller sample); allowed (0, {f_s:g}] Hz")
+
+
+def _machine_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, Any, str]]:
+    """[machine]: a data sheet that fits a single-cage machine (`salacia.machine`).
+
+    In order, each refusal stating the range of its key that fits the other data:
+
+    1. the rated input power from the electrical data, √3 V_n I_n cos φ_n, and from the
+       shaft power, P_n/η_n, agree within `salacia.machine.INPUT_POWER_TOLERANCE` (5 %);
+    2. the rated speed lies below the synchronous speed n_s = 120 f/p with a rated slip
+       s_n = 1 − n_n/n_s whose losses the efficiency covers: η_n < `salacia.machine.
+       efficiency_limit` = 1 / ((1 + ρ)/(1 − s_n) + P_cu,s,min/P_n) (the rotor copper loss
+       s_n P_ag, the shaft loss torque ρ T_n and at least `STATOR_RESISTANCE_MIN_PU` of stator
+       copper loss);
+    3. the least-squares fit gives a physical circuit that reproduces the sheet
+       (`salacia.machine.estimate_parameters`, `DataSheetError`).
+    """
+    from salacia import machine as machine_model
+
+    mc = cfg.machine
+    p_n, v_n, i_n, cos_phi, eta = (mc.rated_power, mc.rated_voltage, mc.rated_current, mc.power_factor,
+                                   mc.efficiency)
+    rho, f_e, poles, n_n = mc.loss_torque_ratio, mc.rated_frequency, mc.poles, mc.rated_speed
+    tol = machine_model.INPUT_POWER_TOLERANCE
+    s_in = math.sqrt(3.0) * v_n * i_n  # rated apparent input [VA]
+    p_in_el, p_in_eta = s_in * cos_phi, p_n / eta  # rated input power two ways [W]
+    eta_el = p_n / p_in_el
+    stator_loss_ratio = machine_model.STATOR_RESISTANCE_MIN_PU * s_in / p_n  # P_cu,s,min / P_n
+
+    def slip(n_poles: int) -> float:
+        return 1.0 - n_n * n_poles / (120.0 * f_e)  # eq. 4.1
+
+    def eta_limit(n_poles: int) -> float:
+        return machine_model.efficiency_limit(slip(n_poles), rho, stator_loss_ratio)
+
+    s_n, n_sync, eta_max = slip(poles), 120.0 * f_e / poles, eta_limit(poles)
+    eta_lo, eta_hi = eta_el / (1.0 + tol), min(eta_el / (1.0 - tol), 1.0)
+    if eta_max > 0.0:
+        eta_hi = min(eta_hi, eta_max)
+    efficiency_range = (f"[{_up(eta_lo)}, {_down(eta_hi)}{')' if eta_hi == eta_max else ']'}" if eta_hi > eta_lo
+                        else "none")
+    # 1. the two rated input powers
+    mismatch = p_in_eta / p_in_el - 1.0
+    if abs(mismatch) > tol:
+        key = _pick("machine", ("ratedPower", "ratedCurrent", "ratedVoltage", "powerFactor", "efficiency"),
+                    "efficiency" if eta_hi > eta_lo else "ratedPower", overridden)
+        lo, hi = 1.0 / (1.0 + tol), 1.0 / (1.0 - tol)
+        allowed = {
+            "ratedPower": f"[{_up(eta * p_in_el * (1.0 - tol))}, {_down(eta * p_in_el * (1.0 + tol))}] W",
+            "ratedCurrent": f"[{_up(p_in_eta / (math.sqrt(3.0) * v_n * cos_phi) * lo)}, "
+                            f"{_down(p_in_eta / (math.sqrt(3.0) * v_n * cos_phi) * hi)}] A",
+            "ratedVoltage": f"[{_up(p_in_eta / (math.sqrt(3.0) * i_n * cos_phi) * lo)}, "
+                            f"{_down(p_in_eta / (math.sqrt(3.0) * i_n * cos_phi) * hi)}] V",
+            "powerFactor": (f"[{_up(p_in_eta / s_in * lo)}, {_down(min(1.0, p_in_eta / s_in * hi))}]"
+                            if p_in_eta / s_in * lo < 1.0 else "none (the current and voltage are too small)"),
+            "efficiency": efficiency_range,
+        }[key]
+        return [("machine", key, getattr(mc, _field_name(key)),
+                 f"the rated input power from the electrical data √3 V_n I_n cos φ_n = {p_in_el / 1e3:.4g} kW and "
+                 f"from the shaft power P_n/η_n = {p_in_eta / 1e3:.4g} kW differ by {100.0 * mismatch:+.1f} %: more "
+                 f"than ±{100.0 * tol:g} % (the IEC 60034-1 tolerances of η and cos φ, "
+                 f"salacia.machine.INPUT_POWER_TOLERANCE); allowed {key} {allowed} with the other rated data")]
+    # 2. the rated speed below the synchronous speed, with a slip the efficiency covers
+    if not eta < eta_max:
+        alternatives = [q for q in range(2, 66, 2) if q != poles and eta < eta_limit(q)]
+        x = 1.0 / eta - stator_loss_ratio
+        s_max = 1.0 - (1.0 + rho) / x if x > 1.0 + rho else 0.0  # η < efficiency_limit(s) ⇔ s < s_max
+        if s_n <= 0.0:
+            reason = (f"ratedSpeed {n_n:g} rpm is at or above the synchronous speed n_s = 120 f/p = {n_sync:g} rpm "
+                      f"(ratedFrequency {f_e:g} Hz, poles {poles}): an induction machine motors below it (rated "
+                      f"slip s_n = 1 − n_n/n_s = {s_n:.4g}, must be > 0)")
+        else:
+            reason = (f"the rated slip s_n = 1 − n_n/n_s = {s_n:.4g} (ratedSpeed {n_n:g} rpm, synchronous "
+                      f"{n_sync:g} rpm) loses s_n/(1 − s_n) P_n in the rotor; with the shaft loss torque "
+                      f"lossTorqueRatio {rho:g} T_n and a stator copper loss of at least "
+                      f"{100.0 * machine_model.STATOR_RESISTANCE_MIN_PU:g} % of √3 V_n I_n the efficiency is below "
+                      f"1/((1 + ρ)/(1 − s_n) + P_cu,s/P_n) = {eta_max:.4f} (salacia.machine.efficiency_limit), "
+                      f"not {eta:g}")
+        speeds = (f"({_up(n_sync * (1.0 - s_max))}, {_down(n_sync)}) rpm" if s_max > 0.0 else
+                  "none at this efficiency")
+        key = _pick("machine", ("poles", "ratedSpeed", "ratedFrequency", "efficiency", "lossTorqueRatio"),
+                    "poles" if alternatives else ("ratedSpeed" if s_n <= 0.0 else "efficiency"), overridden)
+        allowed = {
+            "poles": (f"poles = {', '.join(map(str, alternatives))} for ratedSpeed {n_n:g} rpm at {f_e:g} Hz"
+                      if alternatives else f"none for ratedSpeed {n_n:g} rpm at {f_e:g} Hz"),
+            "ratedSpeed": f"ratedSpeed {speeds}",
+            "ratedFrequency": (f"ratedFrequency ({_up(n_n * poles / 120.0)}, "
+                               f"{_down(n_n * poles / 120.0 / (1.0 - s_max))}) Hz" if s_max > 0.0
+                               else "none at this efficiency"),
+            "efficiency": f"efficiency {efficiency_range}",
+            "lossTorqueRatio": (f"lossTorqueRatio [0, {_down((1.0 - s_n) * x - 1.0)})"
+                                if 0.0 < s_n < 1.0 and (1.0 - s_n) * x > 1.0 else "none at this slip and efficiency"),
+        }
+        also = "" if key == "ratedSpeed" or s_max <= 0.0 else f", or ratedSpeed {speeds}"
+        return [("machine", key, getattr(mc, _field_name(key)), f"{reason}; allowed {allowed[key]}{also}")]
+    # 3. the fitted circuit
+    try:
+        machine_model.MachineParameters.from_config(cfg)
+    except machine_model.DataSheetError as exc:
+        # the key the fit blames, or one the user changed (each rated quantity shapes the fit)
+        key = _pick("machine", ("breakdownTorqueRatio", "powerFactor", "efficiency", "ratedCurrent", "ratedSpeed",
+                                "ratedPower", "ratedVoltage", "lossTorqueRatio", "startingTorqueRatio",
+                                "startingCurrentRatio"),
+                    "ratedSpeed" if exc.field == "rated_speed_rpm" else snake_to_camel(exc.field), overridden)
+        return [("machine", key, getattr(mc, _field_name(key)),
+                 f"the data sheet fits no single-cage machine: {exc.message}")]
+    except (ValueError, ArithmeticError, RuntimeError) as exc:
+        return [("machine", "", None, f"the data sheet cannot be fitted: {exc}")]
+    return []
+
+
+def _field_name(camel: str) -> str:
+    """camelCase key → snake_case field name."""
+    return re.sub(r"([A-Z])", lambda m: "_" + m.group(1).lower(), camel)
+
+
+def _bem_input_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, Any, str]]:
+    """The hull BEM's inputs that Capytaine refuses or fails on, before meshing.
+
+    * ``[hull] panelSize`` at most the hull's length and width (`salacia.hull.box_hydrodynamics`).
+    * The frequencies solved in finite depth d: the regular wave's 2π/wavePeriod (every sea
+      model: the frequency-domain terms) and, with hydrodynamics = cummins, the grid's
+      radiationOmegaMin, each with K d >= `salacia.hull.BEM_MIN_KD` (K from the linear
+      dispersion ω² = g K tanh K d): below it Capytaine's finite-depth Green function has
+      no Prony decomposition and the solve fails.
+    """
+    from salacia import hull as hull_model
+
+    p = []
+    hc, sea = cfg.hull, cfg.sea
+    if hc.panel_size > min(hc.length, hc.width):
+        p.append(("hull", "panelSize", hc.panel_size,
+                  f"larger than the hull ({hc.length:g} m x {hc.width:g} m): allowed [0.05, "
+                  f"{min(hc.length, hc.width, 10.0):g}] m"))
+    d, g = sea.water_depth, sea.gravity
+    kd_min = hull_model.BEM_MIN_KD
+    omega_lo = hull_model.bem_lowest_omega(d, g)
+    why = (f"below K d = {kd_min:g} Capytaine's finite-depth Green function fails (no Prony decomposition; "
+           f"salacia.hull.BEM_MIN_KD)")
+    omega = 2.0 * math.pi / sea.wave_period
+    kd = hull_model.bem_kd(omega, d, g)
+    if kd < kd_min:
+        key = _pick("sea", ("wavePeriod", "waterDepth"), "wavePeriod", overridden)
+        allowed = (f"allowed (0, {_down(2.0 * math.pi / omega_lo)}) s in waterDepth {d:g} m" if key == "wavePeriod"
+                   else f"allowed waterDepth >= {_up(hull_model.bem_shallowest_depth(omega, g))} m at wavePeriod "
+                        f"{sea.wave_period:g} s")
+        p.append(("sea", key, getattr(sea, _field_name(key)),
+                  f"the hull BEM solves the regular wave's ω = 2π/wavePeriod = {omega:.4g} rad/s (every sea model): "
+                  f"K d = {kd:.3g} in waterDepth {d:g} m; {why}; {allowed}"))
+    if hc.hydrodynamics == "cummins":
+        kd = hull_model.bem_kd(hc.radiation_omega_min, d, g)
+        if kd < kd_min:
+            p.append(("hull", "radiationOmegaMin", hc.radiation_omega_min,
+                      f"the Cummins BEM grid's lowest frequency gives K d = {kd:.3g} in waterDepth {d:g} m; {why}; "
+                      f"allowed [{_up(max(omega_lo, 0.01))}, 1] rad/s here"))
     return p
 
 
@@ -615,7 +865,7 @@ HULL_COUPLED_SEA_MODELS = {"frequency": ("regular",), "cummins": ("regular", "jo
 _SEA_ENERGY_CAPTURE = 0.99  # warn when [omegaMin, omegaMax] holds less of m0 than this
 
 
-def _sea_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
+def _sea_checks(cfg: Config, notes: list | None = None) -> list[tuple[str, str, Any, str]]:
     """[sea] checks of the irregular-sea keys (docs/sea-states.md).
 
     Errors: peakEnhancement in (0, 1); omegaMin >= omegaMax; for ``model = spectrum`` a
@@ -627,10 +877,13 @@ def _sea_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
     radiationOmegaMax excite the legs but not the hull (`salacia.hull.ExcitationTable`).  Warnings
     (`salacia.sea.SeaDiscretisationWarning`): the record repeats within the duration
     (2π/Δω < duration, Δω = (omegaMax − omegaMin)/nComponents), or the band holds < 99 %
-    of the spectrum's m0.
+    of the spectrum's m0; appended to ``notes`` as ``(message, category)`` (issued at once
+    when ``notes`` is None).
     """
     p = []
     sea = cfg.sea
+    own_notes = notes is None
+    notes = [] if own_notes else notes
     if 0.0 < sea.peak_enhancement < 1.0:
         p.append(("sea", "peakEnhancement", sea.peak_enhancement,
                   "JONSWAP γ must be >= 1 (1: Pierson-Moskowitz), or 0 for the DNV-RP-C205 rule"))
@@ -638,8 +891,6 @@ def _sea_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
         p.append(("sea", "omegaMin", sea.omega_min, f"must be below omegaMax = {sea.omega_max} rad/s"))
     if sea.model == "regular":
         return p
-    import warnings
-
     import numpy as np
 
     from salacia import sea as sea_model
@@ -676,14 +927,14 @@ def _sea_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
         repeat = 2.0 * math.pi * sea.n_components / (sea.omega_max - sea.omega_min)
         if repeat < cfg.simulation.duration:
             needed = math.ceil(cfg.simulation.duration * (sea.omega_max - sea.omega_min) / (2.0 * math.pi))
-            warnings.warn(f"[sea] nComponents = {sea.n_components} over omegaMin-omegaMax = {sea.omega_min}-"
+            notes.append((f"[sea] nComponents = {sea.n_components} over omegaMin-omegaMax = {sea.omega_min}-"
                           f"{sea.omega_max} rad/s: the record repeats after 2π/Δω = {repeat:.0f} s, within "
                           f"[simulation] duration = {cfg.simulation.duration:g} s; use nComponents >= {needed}",
-                          sea_model.SeaDiscretisationWarning)
+                          sea_model.SeaDiscretisationWarning))
     if captured is not None and captured < _SEA_ENERGY_CAPTURE:
-        warnings.warn(f"[sea] omegaMin-omegaMax = {sea.omega_min}-{sea.omega_max} rad/s holds "
+        notes.append((f"[sea] omegaMin-omegaMax = {sea.omega_min}-{sea.omega_max} rad/s holds "
                       f"{100.0 * captured:.1f} % of the spectrum's m0 (Hs {100.0 * (math.sqrt(captured) - 1.0):+.1f} %); "
-                      f"widen the band", sea_model.SeaDiscretisationWarning)
+                      f"widen the band", sea_model.SeaDiscretisationWarning))
     if sea.model not in HULL_COUPLED_SEA_MODELS[cfg.hull.hydrodynamics]:
         p.append(("sea", "model", sea.model,
                   f"an irregular sea needs [hull] hydrodynamics = cummins (now {cfg.hull.hydrodynamics}: added mass "
@@ -700,6 +951,8 @@ def _sea_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
             p.append(("sea", "peakPeriod", sea.peak_period,
                       f"ω_p = 2π/Tp = {omega_p:.3f} rad/s outside the sea's band and the hull's BEM grid "
                       f"({lo:g}-{hi:g} rad/s): allowed {2.0 * math.pi / hi:.3f}-{2.0 * math.pi / lo:.3f} s"))
+    if own_notes:
+        _issue_warnings(notes, refused=bool(p))
     return p
 
 
@@ -734,8 +987,8 @@ def drive_problems(cfg: Config) -> list[tuple[str, str, Any, str]]:
     ctl, mc = cfg.control, cfg.machine
     try:
         mp = MachineParameters.from_config(cfg)
-    except (ValueError, RuntimeError):
-        mp = None  # the data sheet cannot be fitted: the model build reports it
+    except (ValueError, RuntimeError, ArithmeticError):
+        mp = None  # the data sheet cannot be fitted: refused by the load's checks (_machine_checks)
     f_s = ctl.sampling_frequency
     if ctl.law == "dtc" and mp is not None:
         sigma_ls = (1.0 - mp.L_m ** 2 / (mp.L_s * mp.L_r)) * mp.L_s
@@ -767,10 +1020,183 @@ def drive_problems(cfg: Config) -> list[tuple[str, str, Any, str]]:
     return p
 
 
+#: [simulation] minStep at most this fraction of the shortest time scale the integrator
+#: resolves (the controller period 1/f_s, the period of the highest retained leg mode): a
+#: sound step may fall two decades below it (contact kinks, each rejection shrinks a step to
+#: >= 0.2 x) before the run counts it as a step-size collapse
+MIN_STEP_FRACTION = 0.01
+
+
+def _min_step_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
+    """``[simulation] minStep`` against the model's own time scales (`MIN_STEP_FRACTION`): the
+    controller period 1/f_s and, on the fast path with a modal cutoff, the period of the
+    highest retained leg mode (at most ``modalCutoffFrequency``, so its period is at least
+    1/cutoff; without a cutoff the highest mode is known only after the eigen-analysis)."""
+    sim, f_s = cfg.simulation, cfg.control.sampling_frequency
+    scales = [(f"the controller period 1/f_s ([control] samplingFrequency = {f_s:g} Hz)", 1.0 / f_s)]
+    cutoff = sim.modal_cutoff_frequency
+    if sim.integrator == "fast" and cutoff > 0.0:
+        scales.append((f"the period of the highest retained leg mode (at most [simulation] modalCutoffFrequency "
+                       f"= {cutoff:g} Hz)", 1.0 / cutoff))
+    what, scale = min(scales, key=lambda item: item[1])
+    bound = MIN_STEP_FRACTION * scale
+    if sim.min_step > bound:
+        return [("simulation", "minStep", sim.min_step,
+                 f"too coarse to resolve the model: the integrator's steps must resolve {what}, {scale:.4g} s, "
+                 f"and a sound step may fall far below it; allowed (0, {bound:.4g}] s "
+                 f"({100.0 * MIN_STEP_FRACTION:g} % of it)")]
+    return []
+
+
+def _breaking_wave_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, Any, str]]:
+    """Refuse a sea whose waves break: linear (Airy) waves of permanent form exist only below
+    the Miche (1944) steepness H/L <= 0.142 tanh(K d) (L, K from the linear dispersion) and
+    the depth limit H/d <= 0.78 (McCowan 1894), `salacia.sea.breaking_wave_height`.
+
+    * ``regular``: the wave height H at wavePeriod.
+    * ``jonswap``: the significant wave height Hs at the peak period Tp, against both limits
+      at the wavelength of Tp and against the limiting average steepness of a sea state,
+      S_p = 2π Hs/(g Tp²) <= 1/15 (Tp <= 8 s) ... 1/25 (Tp >= 15 s) (DNV-RP-C205 §3.5.5,
+      `salacia.sea.sea_state_steepness_limit`): waves of the significant height must not
+      break, and the spectrum must describe a sea that exists.
+    * ``spectrum``: Hs = 4√m0 and Tp = 2π/ω at the peak of spectrumFile, as jonswap.
+    """
+    from salacia import sea as sea_model
+
+    sea, sim = cfg.sea, cfg.simulation
+    if not sim.allow_wave_oscillations:
+        return []
+    d, g = sea.water_depth, sea.gravity
+
+    def limit(period: float, depth: float, steepness: bool) -> float:  # highest non-breaking height [m]
+        h = sea_model.breaking_wave_height(period, depth, g)
+        if steepness:
+            h = min(h, sea_model.sea_state_steepness_limit(period) * g * period ** 2 / (2.0 * math.pi))
+        return h
+
+    def least(fits, lo: float, hi: float) -> float | None:  # smallest x in [lo, hi] with fits(x) (monotone)
+        if not fits(hi):
+            return None
+        for _ in range(200):
+            mid = math.sqrt(lo * hi)
+            lo, hi = (lo, mid) if fits(mid) else (mid, hi)
+        return hi
+
+    if sea.model == "regular":
+        height, period, keys, steepness = sea.wave_height, sea.wave_period, ("waveHeight", "wavePeriod"), False
+        what = f"H = {height:g} m at T = {period:g} s"
+    elif sea.model == "jonswap":
+        height, period, steepness = sea.significant_wave_height, sea.peak_period, True
+        keys = ("significantWaveHeight", "peakPeriod")
+        what = f"Hs = {height:g} m at Tp = {period:g} s"
+    else:
+        try:
+            omega, density = sea_model.read_spectrum_file(sea_model.resolve_spectrum_path(sea.spectrum_file))
+        except ValueError:
+            return []  # refused at load (_sea_checks)
+        import numpy as np
+
+        height = 4.0 * math.sqrt(max(float(np.trapezoid(density, omega)), 0.0))
+        period = 2.0 * math.pi / float(omega[int(np.argmax(density))])
+        keys, steepness = ("spectrumFile", "spectrumFile"), True
+        what = f"Hs = 4√m0 = {height:.3g} m at Tp = {period:.3g} s of spectrumFile"
+    h_max = limit(period, d, steepness)
+    if height <= h_max:
+        return []
+    k = float(sea_model.wave_number(2.0 * math.pi / period, d, g))
+    wavelength = 2.0 * math.pi / k
+    reasons = []
+    miche = sea_model.MICHE_STEEPNESS * math.tanh(k * d)
+    if height / wavelength > miche:
+        reasons.append(f"steepness H/L = {height / wavelength:.3g} (L = {wavelength:.4g} m of the linear dispersion in "
+                       f"waterDepth {d:g} m) above the Miche (1944) limit 0.142 tanh(K d) = {miche:.3g}")
+    if height / d > sea_model.DEPTH_LIMITED_BREAKING_RATIO:
+        reasons.append(f"H/d = {height / d:.3g} above the depth-limited breaking "
+                       f"{sea_model.DEPTH_LIMITED_BREAKING_RATIO:g} (McCowan 1894)")
+    if steepness:
+        s_p = 2.0 * math.pi * height / (g * period ** 2)
+        s_max = sea_model.sea_state_steepness_limit(period)
+        if s_p > s_max:
+            reasons.append(f"sea-state steepness S_p = 2π Hs/(g Tp²) = {s_p:.3g} above 1/{1.0 / s_max:.3g} "
+                           f"(DNV-RP-C205 §3.5.5: 1/15 for Tp <= 8 s to 1/25 for Tp >= 15 s)")
+    height_key, period_key = keys
+    key = _pick("sea", (height_key, period_key, "waterDepth"), height_key, overridden)
+    allowed = None
+    if key == period_key and key != height_key:
+        t_min = least(lambda t: height <= limit(t, d, steepness), 1e-3, 1e4)
+        allowed = f"{period_key} >= {_up(t_min)} s for {what.split(' at ')[0]}" if t_min else None
+    elif key == "waterDepth":
+        d_min = least(lambda depth: height <= sea_model.breaking_wave_height(period, depth, g), 1e-3, 1e6)
+        if d_min is not None and not (steepness and height > limit(period, 1e6, True)):
+            allowed = f"waterDepth >= {_up(d_min)} m"
+    if allowed is None:
+        key = height_key
+        allowed = (f"{height_key} [0, {_down(h_max)}] m at this period and depth" if height_key != "spectrumFile"
+                   else f"a spectrum with Hs <= {_down(h_max)} m at this Tp and depth")
+    return [("sea", key, getattr(sea, _field_name(key)),
+             f"a breaking sea ({what}, waterDepth {d:g} m): {'; '.join(reasons)}; linear waves do not hold; "
+             f"allowed {allowed}")]
+
+
+def _mesh_resolution_notes(cfg: Config) -> list:
+    """Warnings (`InputWarning`) for the frequencies the hull BEM solves whose wavelength is
+    shorter than Capytaine's mesh-resolution rule, λ >= 8 × the largest panel radius
+    (`salacia.hull.BEM_WAVELENGTH_PER_PANEL_RADIUS`): the regular wave's 2π/wavePeriod
+    (every sea model) and, with hydrodynamics = cummins, radiationOmegaMax."""
+    from salacia import hull as hull_model
+    from salacia import sea as sea_model
+
+    hc, sea = cfg.hull, cfg.sea
+    t = _draught(cfg)
+    if t is None or not 0.0 < t < min(hc.height, sea.water_depth):
+        return []
+    d, g = sea.water_depth, sea.gravity
+    radius = hull_model.box_max_panel_radius(hc.length, hc.width, t, hc.panel_size)
+    shortest = hull_model.BEM_WAVELENGTH_PER_PANEL_RADIUS * radius
+    k_short = 2.0 * math.pi / shortest
+    omega_max = math.sqrt(g * k_short * math.tanh(k_short * d))  # the frequency of that wavelength
+    rule = (f"shorter than {hull_model.BEM_WAVELENGTH_PER_PANEL_RADIUS:g} x the largest panel radius "
+            f"{radius:.3g} m of [hull] panelSize = {hc.panel_size:g} m (Capytaine's mesh-resolution rule): the hull's "
+            f"BEM loads there are unreliable")
+    notes = []
+    solved = [("sea", "wavePeriod", sea.wave_period, 2.0 * math.pi / sea.wave_period,
+               f"a wavePeriod >= {_up(2.0 * math.pi / omega_max)} s")]
+    if hc.hydrodynamics == "cummins":
+        solved.append(("hull", "radiationOmegaMax", hc.radiation_omega_max, hc.radiation_omega_max,
+                       f"radiationOmegaMax <= {_down(omega_max)} rad/s"))
+    for section, key, value, omega, fix in solved:
+        wavelength = 2.0 * math.pi / float(sea_model.wave_number(omega, d, g))
+        if wavelength < shortest:
+            notes.append((f"[{section}] {key} = {value:g}: the hull BEM solves ω = {omega:.4g} rad/s, wavelength "
+                          f"{wavelength:.3g} m, {rule}; use {fix} or a finer panelSize (panel radius <= "
+                          f"{wavelength / hull_model.BEM_WAVELENGTH_PER_PANEL_RADIUS:.3g} m)", InputWarning))
+    return notes
+
+
 def check_run(cfg: Config, controlled: bool = True, source: str = "config", overridden=frozenset()) -> None:
     """Raise `ConfigError` if ``cfg`` cannot be run as configured: `drive_problems` when the
-    controller drives the machines (``controlled``; a braked run has no controller)."""
+    controller drives the machines (``controlled``; a braked run has no controller), an
+    ``[output] rate`` above the sampling frequency (a braked run: warned), a ``minStep``
+    too coarse for the model's time scales (`_min_step_checks`), a breaking sea
+    (`_breaking_wave_checks`) and an unusable ``[hull] bemCacheDir``
+    (`salacia.hull.bem_cache_dir_problem`), all before anything is built or written.  Warns
+    (`InputWarning`, one line) when the hull's panels do not resolve a solved wavelength
+    (`_mesh_resolution_notes`)."""
+    from salacia import hull as hull_model
+
     problems = drive_problems(cfg) if controlled else []
+    notes = _mesh_resolution_notes(cfg)
+    rate = _output_rate_problem(cfg)
+    if rate and controlled:
+        problems.append(rate)
+    elif rate:  # a braked run (no controller; tests, diagnostics): said, not refused
+        notes.append((f"[output] rate = {rate[2]:g} Hz: {rate[3]}; written at that rate", InputWarning))
+    problems.extend(_min_step_checks(cfg))
+    problems.extend(_breaking_wave_checks(cfg, overridden))
+    cache_problem = hull_model.bem_cache_dir_problem(cfg.hull.bem_cache_dir)
+    if cache_problem:
+        problems.append(("hull", "bemCacheDir", cfg.hull.bem_cache_dir, cache_problem))
+    _issue_warnings(notes, refused=bool(problems))
     if problems:
         raise ConfigError(problems, source, overridden)
 
@@ -839,7 +1265,7 @@ def _build(raw: Mapping[str, Mapping[str, str]], source: str,
     if problems:
         raise ConfigError(problems, source, overridden)
     cfg = Config(**sections)
-    problems = _cross_checks(cfg)
+    problems = _cross_checks(cfg, overridden)
     if problems:
         raise ConfigError(problems, source, overridden)
     return cfg
@@ -898,16 +1324,23 @@ def load_config(path: str | Path = "config.ini", overrides: Mapping[str, Any] | 
     return _build(raw, str(path), _merge_overrides(raw, overrides), overridden_keys(overrides))
 
 
+#: the UTF-8 byte-order mark that Windows editors (Notepad) write at the start of a file
+_UTF8_BOM = b"\xef\xbb\xbf"
+
+
 def read_text_utf8(path) -> str:
-    """The UTF-8 text of ``path``; a byte that is not UTF-8 raises `UnicodeError` naming the
-    file, line, column and byte (Python's own error names none of them)."""
+    """The UTF-8 text of ``path``, without a leading byte-order mark; a byte that is not
+    UTF-8 raises `UnicodeError` naming the file, line, column and byte (Python's own error
+    names none of them)."""
     data = Path(path).read_bytes()
+    skip = len(_UTF8_BOM) if data.startswith(_UTF8_BOM) else 0
     try:
-        return data.decode("utf-8")
+        return data[skip:].decode("utf-8")
     except UnicodeDecodeError as exc:
-        line = data.count(b"\n", 0, exc.start) + 1
-        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
-        raise UnicodeError(f"{path}, line {line}, column {column}: byte 0x{data[exc.start]:02x} is not "
+        start = exc.start + skip
+        line = data.count(b"\n", 0, start) + 1
+        column = start - (data.rfind(b"\n", 0, start) + 1) + 1
+        raise UnicodeError(f"{path}, line {line}, column {column}: byte 0x{data[start]:02x} is not "
                            f"UTF-8; save the file as UTF-8") from None
 
 

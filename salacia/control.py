@@ -1,4 +1,4 @@
-"""Discrete-time jacking drive control: V/Hz (open and closed loop) and DTC (design §9).
+"""Discrete-time jacking drive control: V/Hz (open and closed loop) and DTC (docs/theory/control.md).
 
 The controllers are sampled at ``f_s`` and their outputs held (zero-order hold) until
 the next sample, in the motulator style: the plant (machines, inverters, mechanics) and
@@ -156,7 +156,7 @@ _SQRT2_3 = math.sqrt(2.0 / 3.0)
 
 @dataclass(frozen=True)
 class SetpointRamp:
-    """Leg handling velocity setpoint with a linear ramp from 0 (design §9).
+    """Leg handling velocity setpoint with a linear ramp from 0 (docs/theory/control.md).
 
     Attributes
     ----------

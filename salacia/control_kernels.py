@@ -1,4 +1,4 @@
-"""Numerical kernels of the jacking drive control laws (design §9): plain arrays in, arrays out.
+"""Numerical kernels of the jacking drive control laws (docs/theory/control.md): plain arrays in, arrays out.
 
 V/Hz (`vhz_amplitude`, `vhz_kernel`), the DTC pieces (flux estimator eq. 4.3, torque
 estimate eq. 4.5, hysteresis comparators, sectors, the Takahashi & Noguchi switching
@@ -864,8 +864,8 @@ def compiled_sample_kernels():
         if numba is None or os.environ.get("SALACIA_NO_JIT"):
             _COMPILED.update(dtc=dtc_sample_kernel, vhz=vhz_sample_kernel)
         else:
-            _COMPILED.update(dtc=numba.njit(cache=True)(_dtc_sample_loop),
-                             vhz=numba.njit(cache=True)(vhz_sample_kernel))
+            _COMPILED.update(dtc=numba.njit(cache=True, nogil=True)(_dtc_sample_loop),
+                             vhz=numba.njit(cache=True, nogil=True)(vhz_sample_kernel))
     return _COMPILED
 
 

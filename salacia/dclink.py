@@ -1,4 +1,4 @@
-"""The shared DC link: diode front end, capacitor bank and brake chopper (issue 13; design §9).
+"""The shared DC link: diode front end, capacitor bank and brake chopper (issue 13; docs/theory/control.md).
 
 Every inverter of the vessel hangs on one DC bus (``[inverter] dcLink``):
 

@@ -1,4 +1,4 @@
-"""Exact extremes of a run: running peaks and event counts at every accepted step (design §10).
+"""Exact extremes of a run: running peaks and event counts at every accepted step (docs/user-guide/outputs.md).
 
 The peaks that ``summary.json`` reports (seabed, chord, pinion and leg-moment loads,
 machine torque and current) and its counts (seabed impacts, pinion contact losses) are

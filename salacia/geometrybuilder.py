@@ -219,7 +219,7 @@ def _jack_house(cfg: Config, geometry: leg.LegGeometry, K_leg, m_leg: float, z_h
 
 
 def _eigen_analysis(K_leg, M_leg, K_interface, geometry: leg.LegGeometry, n_modes: int) -> leg.Modes:
-    """Lowest ``n_modes`` modes of the leg on ``K_interface`` (None: the free leg), classified (design §5)."""
+    """Lowest ``n_modes`` modes of the leg on ``K_interface`` (None: the free leg), classified (docs/theory/leg.md)."""
     return leg.eigen_analysis(K_leg, M_leg, K_interface, n_modes=n_modes, geometry=geometry)
 
 
@@ -234,15 +234,28 @@ def check_jack_house_geometry(cfg: Config, geometry: leg.LegGeometry, house: jac
     z_lo, z_hi = float(np.max(z[:, 0])), float(np.min(z[:, -1]))
     keel = house.z_keel
     allowed = f"allowed heights above the keel [{z_lo - keel:.3f}, {z_hi - keel:.3f}] m"
+    # the pinions sit in the jack house on the hull: not below the keel, nor below the lower
+    # guide (the leg passes the lower guide before it reaches the pinions)
+    h_floor = max(0.0, cfg.guides.lower_height)
+    level_allowed = (f"allowed pinion heights above the keel [{max(h_floor, z_lo - keel):.3f}, {z_hi - keel:.3f}] m "
+                     f"(at or above the keel and [guides] lowerHeight, below the chords' top)")
+    heights = ", ".join(f"{v:g}" for v in cfg.jacking.level_heights)
     problems = []
     for level, h in enumerate(cfg.jacking.level_heights):
         zp = keel + h
         if not z_lo <= zp <= z_hi:
             side = "below the lowest" if zp < z_lo else "above the highest"
-            problems.append(("jacking", "levelHeights", ", ".join(f"{v:g}" for v in cfg.jacking.level_heights),
+            problems.append(("jacking", "levelHeights", heights,
                              f"pinion level {level} at z = {zp:.3f} m ({h:g} m above the keel at z = {keel:.3f} m) "
-                             f"lies {side} chord node of the leg (z = {z_lo:.3f}-{z_hi:.3f} m); {allowed}"))
+                             f"lies {side} chord node of the leg (z = {z_lo:.3f}-{z_hi:.3f} m); {level_allowed}"))
             break
+    else:
+        low = min(cfg.jacking.level_heights, default=h_floor)
+        if low < h_floor:
+            where = ("the keel: outside the hull" if h_floor == 0.0 else
+                     f"the lower guide ([guides] lowerHeight = {h_floor:g} m): outside the guides")
+            problems.append(("jacking", "levelHeights", heights,
+                             f"the lowest pinion level, {low:g} m above the keel, lies below {where}; {level_allowed}"))
     for key, h in (("lowerHeight", cfg.guides.lower_height), ("upperHeight", cfg.guides.upper_height)):
         zg = keel + h
         if not z_lo <= zg <= z_hi:
@@ -253,12 +266,18 @@ def check_jack_house_geometry(cfg: Config, geometry: leg.LegGeometry, house: jac
         raise ConfigError(problems)
 
 
-def check_bem_resources(cfg: Config, m_leg: float) -> hull_model.BemEstimate:
+def check_bem_resources(cfg: Config, m_leg: float, cache_dir=None) -> hull_model.BemEstimate:
     """Estimate the hull BEM (``m_leg`` the mass of all the legs it carries [kg]) before
     meshing it (`hull.bem_resource_estimate`) and raise
     `ConfigError` naming ``[hull] panelSize`` and the finest panel size that fits when it
-    needs more than `hull.BEM_MEMORY_FRACTION` of the available memory."""
+    needs more than `hull.BEM_MEMORY_FRACTION` of the available memory, or naming ``[hull]
+    bemCacheDir`` when the BEM cache folder (``cache_dir``, default ``bemCacheDir``) cannot
+    take its results (`hull.bem_cache_dir_problem`)."""
     hc, sea = cfg.hull, cfg.sea
+    cache = hc.bem_cache_dir if cache_dir is None else cache_dir
+    cache_problem = hull_model.bem_cache_dir_problem(cache)
+    if cache_problem:
+        raise ConfigError([("hull", "bemCacheDir", str(cache), cache_problem)])
     t = hull_model.draught(hc.mass, m_leg, sea.water_density, hc.length, hc.width)
     est = hull_model.bem_resource_estimate(hc.length, hc.width, t, hc.panel_size)
     budget = hull_model.BEM_MEMORY_FRACTION * hull_model.available_memory()
@@ -296,7 +315,7 @@ def build_model(cfg: Config, bem_cache_dir=None) -> Model:
     z_h = hull_model.z_hull(sea.water_depth, hc.height, hc.mass, m_legs, sea.water_density, hc.length, hc.width)
     legs = tuple(_leg_instance(cfg, fe, _placed(geometry, x, y), z_h, seabeds[k])
                  for k, (x, y) in enumerate(zip(cfg.vessel.leg_x, cfg.vessel.leg_y)))
-    check_bem_resources(cfg, m_legs)
+    check_bem_resources(cfg, m_legs, cache_dir=bem_cache_dir)
 
     hull = hull_model.build_hull_model(cfg, m_legs, cache_dir=bem_cache_dir)
     if hull.z_hull != z_h:
@@ -307,7 +326,7 @@ def build_model(cfg: Config, bem_cache_dir=None) -> Model:
                                               lg.house, hull) for lg in legs)
         hull = replace(hull, leg_restoring=restoring)
 
-    # eigen-analysis of the held leg (design §5; leg 0, the legs are alike) and Rayleigh
+    # eigen-analysis of the held leg (docs/theory/leg.md; leg 0, the legs are alike) and Rayleigh
     # damping (eq. 2.12-2.14)
     l0 = legs[0]
     n_modes = max(N_REPORTED_MODES, 12)
@@ -323,6 +342,23 @@ def build_model(cfg: Config, bem_cache_dir=None) -> Model:
     own = {f: getattr(l0, f) for f in LegInstance.__dataclass_fields__}
     return Model(cfg=cfg, a0=a0, a1=a1, hull=hull, modes=modes, machine=machine,
                  leg_instances=legs if len(legs) > 1 else (), **own)
+
+
+def check_model(cfg: Config) -> None:
+    """The checks `build_model` makes before the hull BEM, without the BEM (≈ 0.1 s): the
+    leg, every leg's seabed curves against ``[leg]``/``[seabed]``, the machine data sheet,
+    every leg's jack house and hanging state, the BEM's size.  Raises `ConfigError` as
+    `build_model` would; a study runs it on every case before the first one starts."""
+    fe = _leg_fe(cfg)
+    geometry, m_leg = fe[1], fe[4]
+    seabeds = [seabed.SeabedParams.from_config(cfg, leg_index=k) for k in range(cfg.n_legs)]
+    MachineParameters.from_config(cfg)
+    hc, sea = cfg.hull, cfg.sea
+    m_legs = cfg.n_legs * m_leg
+    z_h = hull_model.z_hull(sea.water_depth, hc.height, hc.mass, m_legs, sea.water_density, hc.length, hc.width)
+    for k, (x, y) in enumerate(zip(cfg.vessel.leg_x, cfg.vessel.leg_y)):
+        _leg_instance(cfg, fe, _placed(geometry, x, y), z_h, seabeds[k])
+    check_bem_resources(cfg, m_legs)
 
 
 def _placed(geometry: leg.LegGeometry, x: float, y: float) -> leg.LegGeometry:
@@ -434,7 +470,7 @@ def _leg_weight_restoring(kind: str, f_static, geometry: leg.LegGeometry, house,
 
 
 def leg_modes(cfg: Config, n_modes: int = 6, held: bool = True):
-    """Lowest modes of the configured leg held by the jack house, hull fixed (design §5).
+    """Lowest modes of the configured leg held by the jack house, hull fixed (docs/theory/leg.md).
 
     The steps of `build_model` (`_leg_fe`, `_jack_house`, `_eigen_analysis`) without the
     hull's BEM: the hull sits at its hydrostatic height (eq. 5.2, `hull.z_hull`).
@@ -463,21 +499,26 @@ def modes_table(modes: leg.Modes) -> str:
 def main(argv=None) -> int:
     """``python -m salacia.geometrybuilder modes [--config config.ini] [--n-modes 6] [--free]``: print the mode table."""
     import argparse
+    import sys
 
     parser = argparse.ArgumentParser(prog="python -m salacia.geometrybuilder",
                                      description="Eigen-analysis of the leg (thesis Figure 5.6).")
     sub = parser.add_subparsers(dest="command", required=True)
     p_modes = sub.add_parser("modes", help="lowest modes of the leg held by the jack house (hull fixed)")
     p_modes.add_argument("--config", default="config.ini", help="configuration file")
-    p_modes.add_argument("--n-modes", type=int, default=6, help="number of modes")
+    p_modes.add_argument("--n-modes", type=int, default=6, help="number of modes (1 .. the leg's DOFs - 1)")
     p_modes.add_argument("--free", action="store_true", help="free leg (no jack house)")
     args = parser.parse_args(argv)
     try:
         cfg = load_config(args.config)
+        # eigsh finds at most n_dof - 1 modes of the n_dof-DOF leg (cheap: no eigen-analysis yet)
+        n_dof = _leg_fe(cfg)[2].shape[0]
+        if not 1 <= args.n_modes <= n_dof - 1:
+            print(f"error: --n-modes {args.n_modes}: allowed 1 .. {n_dof - 1} (the leg of {args.config} "
+                  f"has {n_dof} DOFs)", file=sys.stderr)
+            return 2
         modes, _, _ = leg_modes(cfg, n_modes=args.n_modes, held=not args.free)
     except ConfigError as exc:
-        import sys
-
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(modes_table(modes))

@@ -1,6 +1,6 @@
 """Rigid barge hull: statics (eqs. 5.1-5.3) and hydrodynamics by Capytaine 3 BEM.
 
-Thesis 3.5.3, 5.2.2 and C.3; design §4; the BEM study is in docs/hull-bem.md.
+Thesis 3.5.3, 5.2.2 and C.3; docs/theory/hull.md; the BEM study is in docs/hull-bem.md.
 
 Frames
 ------
@@ -22,7 +22,7 @@ Capytaine: ``x(t) = Re(X e^{-i w t})`` for the incident wave
 of unit amplitude.  The thesis' wave (eq. 3.9, `salacia.sea`) has
 ``eta = A sin(w t - K x.e_psi + alpha_h)``.  Salacia writes the excitation as::
 
-    f_h(t) = Re( f_hat * H/2 * e^{i (w t + alpha_h)} )        (design §4)
+    f_h(t) = Re( f_hat * H/2 * e^{i (w t + alpha_h)} )        (docs/theory/hull.md)
 
 with ``f_hat`` in the +i w t convention of the thesis.  Matching both waves gives
 ``f_hat = -i * conj(X_capytaine)``: the complex conjugate for the opposite sign of the
@@ -68,6 +68,13 @@ __all__ = [
     "available_memory",
     "bem_worker_count",
     "finest_panel_size",
+    "BEM_MIN_KD",
+    "BEM_WAVELENGTH_PER_PANEL_RADIUS",
+    "bem_kd",
+    "bem_lowest_omega",
+    "bem_shallowest_depth",
+    "box_max_panel_radius",
+    "bem_cache_dir_problem",
     "box_hydrostatic_stiffness",
     "box_hydrodynamics",
     "box_frequency_sweep",
@@ -100,7 +107,7 @@ LOG = logging.getLogger(__name__)
 
 DOF_NAMES = ("Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw")
 CACHE_FORMAT = 1          # bump when the cached content or its meaning changes
-PRONY_SEED = 0            # capytaine.tools.prony_decomposition.RNG seed (design §4)
+PRONY_SEED = 0            # capytaine.tools.prony_decomposition.RNG seed (docs/theory/hull.md)
 DEFAULT_PANEL_SIZE = 1.0  # m; docs/hull-bem.md: within 1 % of 0.5 m panels
 #: the lid sits where its own irregular frequencies start at this x the highest frequency
 #: solved: Capytaine's lowest position puts the first one right at it (docs/hull-bem.md:
@@ -217,6 +224,70 @@ def bem_resource_estimate(length, width, draught, panel_size) -> BemEstimate:
     n = n_x * n_y + 2 * n_z * (n_x + n_y)
     return BemEstimate(res, int(n), BEM_BYTES_PER_PANEL2 * float(n) ** 2 + BEM_MEMORY_BASE,
                        BEM_SECONDS_2000 * (n / 2000.0) ** 2)
+
+
+#: lowest K d (K the wave number, d the water depth) at which the BEM is solved in finite
+#: depth: Capytaine 3's Delhommeau Green function needs a Prony decomposition of its
+#: finite-depth part, which it refuses below K d = 0.1 and fails to find below K d ≈ 0.138
+#: (measured with the seeded RNG of `_seed_capytaine_rng`; the solve is then skipped and
+#: filled with NaN); 0.15 keeps a margin
+BEM_MIN_KD = 0.15
+#: Capytaine's mesh-resolution rule: the wavelength must be at least this × the largest
+#: panel radius (capytaine.bodies.FloatingBody.minimal_computable_wavelength; it warns
+#: otherwise, capytaine.bem.problems_checks)
+BEM_WAVELENGTH_PER_PANEL_RADIUS = 8.0
+
+
+def bem_kd(omega: float, water_depth: float, g: float = 9.81) -> float:
+    """K d [-] of the linear wave of ``omega`` [rad/s] in ``water_depth`` [m] (ω² = g K tanh K d)."""
+    return float(wave_number(omega, water_depth, g)) * water_depth
+
+
+def bem_lowest_omega(water_depth: float, g: float = 9.81) -> float:
+    """Lowest frequency [rad/s] the finite-depth BEM solves in ``water_depth`` [m]: K d =
+    `BEM_MIN_KD`, ω = √(g K tanh K d)."""
+    k = BEM_MIN_KD / water_depth
+    return math.sqrt(g * k * math.tanh(BEM_MIN_KD))
+
+
+def bem_shallowest_depth(omega: float, g: float = 9.81) -> float:
+    """Smallest water depth [m] in which the BEM solves ``omega`` [rad/s] (K d >= `BEM_MIN_KD`;
+    K d grows with d at a fixed ω)."""
+    lo, hi = 1e-6, 1.0
+    while bem_kd(omega, hi, g) < BEM_MIN_KD:
+        lo, hi = hi, 2.0 * hi
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if bem_kd(omega, mid, g) < BEM_MIN_KD else (lo, mid)
+    return hi
+
+
+def box_max_panel_radius(length, width, draught, panel_size) -> float:
+    """Largest panel radius [m] (centre to corner, Capytaine's ``faces_radiuses``) of the
+    `box_mesh` of the immersed box: half the diagonal of its largest rectangle."""
+    n_x, n_y, n_z = box_resolution(length, width, draught, panel_size)
+    a, b, c = length / n_x, width / n_y, draught / n_z
+    return 0.5 * max(math.hypot(a, b), math.hypot(a, c), math.hypot(b, c))
+
+
+def bem_cache_dir_problem(cache_dir) -> str | None:
+    """Why ``cache_dir`` cannot take the BEM cache files (`_write_cache`), or None: an
+    existing folder must be writable, a missing one creatable (its nearest existing parent
+    a writable folder).  Checked before a BEM is solved, so that its result is not lost."""
+    text = str(cache_dir)
+    if not text.strip():
+        return "empty: the folder of the cached BEM results is required (e.g. .cache/bem)"
+    path = Path(text)  # as `_cache_path` takes it (relative to the working directory)
+    probe = path
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        where = "is a file" if probe == path else f"lies under {str(probe)!r}, a file"
+        return f"{where}, not a folder: the BEM results are cached there"
+    if not os.access(probe, os.W_OK | os.X_OK):
+        where = "is not writable" if probe == path else f"cannot be created: {str(probe)!r} is not writable"
+        return f"{where}: the BEM results are cached there (a BEM takes minutes); use a writable folder"
+    return None
 
 
 def available_memory() -> float:
@@ -466,7 +537,8 @@ def _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers):
 
     A block's exception is re-raised here with the frequencies it solved noted; a worker that
     dies (killed, e.g. out of memory, or crashed) raises RuntimeError.  Any exception here,
-    Ctrl-C's `Interrupted`/KeyboardInterrupt included, terminates the workers first."""
+    Ctrl-C's `Interrupted`/KeyboardInterrupt included (both BaseExceptions: the wait below
+    lets them through), terminates the workers first."""
     import multiprocessing
     from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
@@ -515,12 +587,37 @@ def _solve_bem(body, omegas, directions, water_depth, rho, g, *, workers=None):
     frequencies, a fresh process per block); the results are the same
     (`_solve_frequencies`: per-frequency solver state and RNG seed).  Module-level so tests
     can count calls (cache tests).  Returns Capytaine's dataset.
+
+    With the default ``workers`` (None) and a raising `salacia.interrupts.SignalGuard`
+    installed (solver.py, `salacia.runner.run_simulation` while the model is built), the
+    sweep runs in one worker process instead: one influence matrix holds this process's
+    interpreter for its whole computation (≈ 40 s at 0.6 m panels on the default hull),
+    during which no signal handler can run, whereas the parent's wait for a worker stops
+    at once and terminates it.  Should that worker fail to start or die, the sweep is
+    solved here (a signal then waits for the current matrix).
     """
+    import multiprocessing
+
+    from salacia.interrupts import raising_guard_installed
+
     omegas = np.asarray(omegas, dtype=float)
     t0 = time.perf_counter()
     lid = getattr(body, "lid_mesh", None)
     n_workers = bem_worker_count(omegas.size, workers, body.mesh.nb_faces + (0 if lid is None else lid.nb_faces))
-    parts = _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers) if n_workers else None
+    isolated = (workers is None and n_workers == 0 and raising_guard_installed()
+                and not multiprocessing.current_process().daemon)  # a daemon may not start processes
+    if isolated:
+        n_workers = 1
+    parts = None
+    if n_workers:
+        try:
+            parts = _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers)
+        except RuntimeError as exc:
+            from concurrent.futures.process import BrokenProcessPool
+
+            if not (isolated and isinstance(exc.__cause__, BrokenProcessPool)):  # not an abrupt end
+                raise
+            LOG.warning("BEM worker process failed (%s); solving in this process", exc)
     if parts is None:
         n_workers = 0
         parts = _solve_frequencies(body, omegas, directions, water_depth, rho, g)
@@ -528,7 +625,7 @@ def _solve_bem(body, omegas, directions, water_depth, rho, g, *, workers=None):
                                                      coords="different", compat="equals")
     LOG.info("Capytaine BEM: %d panels, %d frequencies, %d headings in %.1f s (%s)",
              body.mesh.nb_faces, len(omegas), len(directions), time.perf_counter() - t0,
-             f"{n_workers} worker processes" if n_workers else "in this process")
+             f"{n_workers} worker process{'es' if n_workers > 1 else ''}" if n_workers else "in this process")
     return ds
 
 
@@ -598,7 +695,7 @@ def _load_cached(path, inputs, key):
 
 
 def _write_cache(path, ds):
-    """Atomic write: temporary file in the same folder, then os.replace (design §4)."""
+    """Atomic write: temporary file in the same folder, then os.replace (docs/theory/hull.md)."""
     from capytaine.io.xarray import separate_complex_values
 
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -1033,7 +1130,7 @@ class DraughtSet:
 
 @dataclass(frozen=True, eq=False)
 class HullModel:
-    """Hull terms of the coupled equation of motion (thesis 3.12, 5.1-5.3; design §4).
+    """Hull terms of the coupled equation of motion (thesis 3.12, 5.1-5.3; docs/theory/hull.md).
 
     ``hydrodynamics = "frequency"`` (the thesis)::
 

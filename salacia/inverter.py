@@ -1,4 +1,4 @@
-"""Two-level voltage source inverters (thesis 4.1.4, 4.2; design §9).
+"""Two-level voltage source inverters (thesis 4.1.4, 4.2; docs/theory/control.md).
 
 A two-level VSI connects each machine phase ``x = a, b, c`` to the + (``S_x = 1``) or −
 (``S_x = 0``) rail of an ideal DC link ``v_DC`` [V].  With a star-connected machine and

@@ -1,4 +1,4 @@
-"""The jack house's linear model (design §6): the contacts' kinematic rows on the leg DOFs,
+"""The jack house's linear model (docs/theory/jack-house.md): the contacts' kinematic rows on the leg DOFs,
 the linearised interface stiffness (the eigen-analysis), the leg hanging in its pinions at
 t = 0, the linear share β of the leg moment carried by the pinions, and the guide stiffness
 calibrated to a design β on the FE leg.  The contact laws themselves and the drivetrain
@@ -73,7 +73,7 @@ def interface_stiffness_matrix(jacking: JackingParameters, guides: GuideParamete
     (rotor held), ``k_p = 1/(1/k̄ + r_p²/k_g)``; all guide springs in contact (no
     clearance); hull fixed; contacts at ``theta_p`` (default 0: the t = 0 positions).
     ``K = k_p N_pᵀ N_p + k_guide N_gᵀ N_g`` (`contact_rows`).  For the eigen-analysis of
-    the leg held by the jack house (design §5, Rayleigh damping).
+    the leg held by the jack house (docs/theory/leg.md, Rayleigh damping).
     """
     N_p, N_g = contact_rows(jacking, house, chord_nodes, chord_node_z, n_nodes, theta_p)
     K = jacking.k_pinion * (N_p.T @ N_p) + guides.k_guide * (N_g.T @ N_g)
@@ -264,7 +264,7 @@ def linear_moment_share(K_leg, jacking: JackingParameters, guides: GuideParamete
     mapped linearly to the two chord nodes bracketing ``z_load`` (eq. 2.16).  No net
     force is applied, so the guide couple does not depend on its reference height.
 
-    On a rigid leg this gives the design §6 estimate `design_beta`; on the FE leg the
+    On a rigid leg this gives the rigid-leg estimate of docs/theory/jack-house.md `design_beta`; on the FE leg the
     chords' axial and the truss' bending/shear compliance inside the jack house lower
     the share of the stiffer path (see `calibrate_guide_stiffness`).
     """

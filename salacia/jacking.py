@@ -1,4 +1,4 @@
-"""Leg-and-hull interface: rack-and-pinion jacking systems and guides (design §6).
+"""Leg-and-hull interface: rack-and-pinion jacking systems and guides (docs/theory/jack-house.md).
 
 The thesis withheld its leg-and-hull interface (5.2.4); this is our design, built on
 the thesis' structural conventions (linear load mapping, eq. 2.16) and on ISO 19905-1's
@@ -54,7 +54,7 @@ of the pinion on the rack, +z up; the rack pushes back on the pinion's pitch poi
     τ_g = k_g (θ_r/n_g − θ_p) + c_g (ω_r/n_g − ω_p),
     J_r θ̈_r = τ_m − τ_g / n_g,
 
-(design §6; the hanging leg's weight drives the pinion in +θ, the machines hold it with
+(docs/theory/jack-house.md; the hanging leg's weight drives the pinion in +θ, the machines hold it with
 τ_m < 0).  The mesh damping acts only in contact and is clipped so that the total never
 changes sign against the spring part (teeth never pull).  ``contact_state`` is +1, 0, −1
 for the three branches.  The same potential ``½ k (δ ∓ b/2)²`` gives the forces on the
@@ -86,7 +86,7 @@ Their sum is the leg's bending moment at the lower guide carried by the interfac
 observed jacking share is ``β = m_j·m_t / |m_t|²`` with ``m_t = m_jacking + m_guides``
 (`salacia.metrics.beta_observed`; over a run, the sums run over time too).
 
-Design β (rigid leg, design §6): ``β = K_θ,jack/(K_θ,jack + K_θ,guide)``,
+Design β (rigid leg, docs/theory/jack-house.md): ``β = K_θ,jack/(K_θ,jack + K_θ,guide)``,
 ``K_θ,jack = k_v s_c²/2``, ``k_v = 2 n_levels / (1/k_m + r_p²/k_g)`` (per pinion mesh and
 gearbox in series, the chord's pinions in parallel), ``s_c = b_bay``;
 ``K_θ,guide = 3 k_guide h_g²/2`` (h_g the guide spacing).
@@ -150,7 +150,7 @@ N_CHORDS = 3
 
 @dataclass(frozen=True)
 class JackingParameters:
-    """Rack-and-pinion jacking systems of one leg (design §6), SI units.
+    """Rack-and-pinion jacking systems of one leg (docs/theory/jack-house.md), SI units.
 
     Attributes
     ----------
@@ -261,7 +261,7 @@ class JackingParameters:
 
 @dataclass(frozen=True)
 class GuideParameters:
-    """Upper and lower guides (design §6), SI units.
+    """Upper and lower guides (docs/theory/jack-house.md), SI units.
 
     Attributes
     ----------
@@ -280,7 +280,7 @@ class GuideParameters:
         Mass the damping ratio refers to [kg]: the leg mass per guide contact,
         m_leg / (2 n_chords).
     beta_basis : str
-        ``rigid_leg``: ``k_guide`` is the design §6 rigid-leg estimate (`from_config`);
+        ``rigid_leg``: ``k_guide`` is the rigid-leg estimate of docs/theory/jack-house.md (`from_config`);
         ``fe_leg``: the geometry builder replaces it by `calibrate_guide_stiffness` on the
         FE leg (`from_config` still returns the rigid-leg value as the starting point).
     """
@@ -367,7 +367,7 @@ def guide_stiffness_from_beta(beta: float, k_vertical_chord: float, s_chord: flo
 
 
 def design_beta(jacking: JackingParameters, guides: GuideParameters, s_chord: float) -> float:
-    """Rigid-leg β of the given stiffnesses (design §6)."""
+    """Rigid-leg β of the given stiffnesses (docs/theory/jack-house.md)."""
     k_j = jacking_rotational_stiffness(jacking_vertical_stiffness(jacking), s_chord)
     k_g = guide_rotational_stiffness(guides.k_guide, guides.h_guide)
     return k_j / (k_j + k_g)
@@ -507,7 +507,7 @@ def gear_friction_torque(tau_mesh, omega_p, eta_gear, omega_smooth):
 @_jitable
 def drivetrain_accelerations(tau_g, F_rack, tau_m, r_p, J_p, J_r, n_g, rack_slope=0.0, tau_guides=0.0,
                              tau_friction=0.0, tau_loss=0.0):
-    """Pinion and rotor angular accelerations [rad/s²] (design §6).
+    """Pinion and rotor angular accelerations [rad/s²] (docs/theory/jack-house.md).
 
     ``J_p θ̈_p = τ_g + r_p (1 + ∂w/∂s) F_rack + τ_guides + τ_friction``,
     ``J_r θ̈_r = τ_m + τ_loss − τ_g/n_g``; ``F_rack`` [N] the upward force of the pinion

@@ -219,7 +219,7 @@ class LegParameters:
 
 @dataclass(frozen=True)
 class LegGeometry:
-    """Reference geometry of the leg FE model (design §5).
+    """Reference geometry of the leg FE model (docs/theory/leg.md).
 
     Attributes
     ----------
@@ -744,7 +744,7 @@ def leg_mass(params: LegParameters) -> float:
 
 def buoyancy_load(params: LegParameters, geometry: LegGeometry, z_waterline: float,
                   rho_w: float, g: float) -> np.ndarray:
-    """Buoyancy of the submerged leg as a nodal load vector (6n,) [N] (design §5, ``legBuoyancy``).
+    """Buoyancy of the submerged leg as a nodal load vector (6n,) [N] (docs/theory/leg.md, ``legBuoyancy``).
 
     Each member displaces ``A`` (``flooded``: steel area, water inside) or ``π r_outer²``
     (``sealed``: air-filled tube) per metre; the part below the still-water level

@@ -54,8 +54,13 @@ __all__ = [
     "simulate_direct_on_line",
     "torque_speed_quasi_static",
     "DataSheet",
+    "DataSheetError",
     "Estimate",
     "estimate_parameters",
+    "efficiency_limit",
+    "STATOR_RESISTANCE_MIN_PU",
+    "INPUT_POWER_TOLERANCE",
+    "FIT_RESIDUAL_MAX",
     "krause_2250hp",
     "krause_load_step",
 ]
@@ -759,6 +764,61 @@ class DataSheet:
 #: efficiency is redundant with I_n·cos φ_n), so it is an assumption, not a fit.
 DEFAULT_LOSS_TORQUE_RATIO = 0.02
 
+#: smallest stator resistance of a fitted machine, per unit of the rated impedance
+#: z_b = V_ph/I_n [-]: its copper loss is then at least 0.1 % of the rated apparent power
+#: √3 V_n I_n.  Real cage machines have 0.5-3 % (MW machines ≈ 0.5-1 %, Krause's 2250 hp
+#: 1.1 %, the default 55 kW 2.4 %): a fit below it ran to its R_s → 0 boundary.
+STATOR_RESISTANCE_MIN_PU = 1.0e-3
+#: smallest leakage reactance of a fitted machine, per unit of z_b [-] (cage machines
+#: 0.05-0.2 per side): below it the fit ran to its L_l → 0 boundary.
+LEAKAGE_REACTANCE_MIN_PU = 1.0e-3
+#: largest magnetising reactance of a fitted machine, per unit of z_b [-]: the magnetising
+#: current is then at least 1 % of I_n (cage machines 1.5-6 per unit, i.e. 15-60 %); above
+#: it the fit ran to its L_m → ∞ boundary (a power factor no cage machine reaches).
+MAGNETISING_REACTANCE_MAX_PU = 100.0
+#: the rated input power from the electrical data, √3 V_n I_n cos φ_n, and from the shaft
+#: power, P_n/η_n, must agree within this relative tolerance [-].  The IEC 60034-1 (Table
+#: 20) tolerances of a declared η (−15 % of 1 − η, P_n <= 150 kW) and cos φ (−(1 − cos φ)/6,
+#: 0.02 to 0.07) add to 3.6 % for the default sheet and stay below 5 % for η >= 0.9 and
+#: cos φ >= 0.85.
+INPUT_POWER_TOLERANCE = 0.05
+#: largest relative residual of a rated quantity (current, cos φ, η, T_n, T_max/T_n) the
+#: single-cage fit may leave [-]: sheets within `INPUT_POWER_TOLERANCE` left <= 1.5 % here
+#: (the default sheet 0.4 %); more means the sheet contradicts itself.
+FIT_RESIDUAL_MAX = 0.05
+
+
+class DataSheetError(ValueError):
+    """A data sheet that fits no single-cage machine.
+
+    ``field``: the `DataSheet` field to blame (``rated_speed_rpm``, ``efficiency``, ...),
+    ``value`` its value, ``message`` what is wrong and what would fit.
+    """
+
+    def __init__(self, field: str, value, message: str):
+        self.field, self.value, self.message = field, value, message
+        super().__init__(f"{field} = {value!r}: {message}")
+
+
+def efficiency_limit(rated_slip: float, loss_torque_ratio: float, stator_loss_ratio: float = 0.0) -> float:
+    """Highest rated efficiency [-] of the data-sheet model (`_sheet_model`).
+
+    The circuit's input is the stator copper loss plus the air-gap power, and the air gap
+    carries the electromagnetic torque T_em = T_n (1 + ρ) (ρ = ``loss_torque_ratio``, the
+    shaft loss torque / T_n) at the synchronous speed: P_ag = (1 + ρ) P_n / (1 − s_n), of
+    which the rotor copper loss is s_n P_ag.  So
+
+        η_n = P_n / (P_cu,s + P_ag) < 1 / ((1 + ρ)/(1 − s_n) + P_cu,s,min / P_n)
+
+    = 1/(1 + s/(1−s) + ρ/(1−s) + ...): the losses cover at least the rotor copper loss of the
+    rated slip and the shaft losses.  ``stator_loss_ratio`` = P_cu,s,min / P_n [-], the
+    least stator copper loss a machine has (`STATOR_RESISTANCE_MIN_PU`).
+    """
+    if not 0.0 < rated_slip < 1.0:
+        return 0.0
+    return 1.0 / ((1.0 + loss_torque_ratio) / (1.0 - rated_slip) + stator_loss_ratio)
+
+
 #: weight of the starting data (T_st/T_n, I_st/I_n) in the least squares: a single-cage
 #: circuit cannot reproduce the deep-bar starting torque of catalogue machines, and an
 #: inverter-fed jacking drive never runs at high slip, so the rated point and breakdown
@@ -838,6 +898,13 @@ def estimate_parameters(sheet: DataSheet, J: float, loss_torque_ratio: float = D
     Returns
     -------
     Estimate
+
+    Raises
+    ------
+    DataSheetError
+        The sheet fits no single-cage machine: an efficiency at or above `efficiency_limit`,
+        or a fit that runs to a boundary of its parameters or misses a rated quantity by
+        more than `FIT_RESIDUAL_MAX` (`_check_fit`).
     """
     _check_positive("J", float(J))
     if not 0.0 <= loss_torque_ratio < 0.5:
@@ -850,6 +917,14 @@ def estimate_parameters(sheet: DataSheet, J: float, loss_torque_ratio: float = D
     s_n = sheet.rated_slip
     t_n = sheet.rated_torque
     loss = loss_torque_ratio * t_n
+    z_b = v_ph / sheet.rated_current
+    stator_loss_ratio = STATOR_RESISTANCE_MIN_PU * 3.0 * v_ph * sheet.rated_current / sheet.rated_power
+    eta_max = efficiency_limit(s_n, loss_torque_ratio, stator_loss_ratio)
+    if not sheet.efficiency < eta_max:
+        raise DataSheetError("efficiency", sheet.efficiency,
+                             f"no machine with the rated slip {s_n:.4g} and the shaft loss torque "
+                             f"{loss_torque_ratio:g} T_n has it: allowed below {eta_max:.4f} "
+                             f"(salacia.machine.efficiency_limit)")
     targets = {"current": (sheet.rated_current, 1.0), "power_factor": (sheet.power_factor, 1.0),
                "efficiency": (sheet.efficiency, 1.0), "torque": (t_n, 1.0),
                "breakdown_ratio": (sheet.breakdown_torque_ratio, 1.0)}
@@ -871,24 +946,67 @@ def estimate_parameters(sheet: DataSheet, J: float, loss_torque_ratio: float = D
 
     # start: per-unit guesses of a low-voltage machine (R_s ≈ 1.5 %, X_l ≈ 8 % of V/I per
     # side), R_r from the rated slip, X_m from the reactive rated current
-    z_b = v_ph / sheet.rated_current
     p_ag = t_n * (1.0 + loss_torque_ratio) * omega_e / pp
     r_r0 = s_n * 3.0 * v_ph ** 2 / p_ag
     x_m0 = v_ph / (0.8 * sheet.rated_current * np.sqrt(max(1.0 - sheet.power_factor ** 2, 0.05)))
     x0 = np.log([0.015 * z_b, r_r0, 0.08 * z_b / omega_e, x_m0 / omega_e])
     tol = dict(xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=4000, method="lm")
-    sol = least_squares(make_residuals(rated_keys), x0, **tol)
     keys = list(targets)
-    if len(keys) > len(rated_keys) and starting_weight > 0:
-        sol = least_squares(make_residuals(keys), sol.x, **tol)
-    if not np.all(np.isfinite(sol.x)):
-        raise RuntimeError(f"machine parameter estimation failed: {sol.message}")
-    R_s, R_r, L_l, L_m = (float(v) for v in np.exp(sol.x))
-    q = _sheet_model(R_s, R_r, L_l, L_m, loss, v_ph, omega_e, pp, s_n)
-    res = {k: float(q[k] / targets[k][0] - 1.0) for k in keys}
+    # a sheet no circuit fits drives the log-parameters to ±inf: overflows there are
+    # expected, the result is judged below (`_check_fit`)
+    with np.errstate(all="ignore"):
+        try:
+            sol = least_squares(make_residuals(rated_keys), x0, **tol)
+            if len(keys) > len(rated_keys) and starting_weight > 0:
+                sol = least_squares(make_residuals(keys), sol.x, **tol)
+        except (ValueError, ArithmeticError) as exc:  # non-finite residuals at the start
+            raise DataSheetError("rated_current", sheet.rated_current,
+                                 f"the single-cage circuit cannot be fitted to this data sheet ({exc})") from None
+        values = np.exp(sol.x)
+        q = _sheet_model(*values, loss, v_ph, omega_e, pp, s_n) if np.all(np.isfinite(values)) else None
+    R_s, R_r, L_l, L_m = (float(v) for v in values)
+    res = {k: float(q[k] / targets[k][0] - 1.0) if q is not None else math.nan for k in keys}
+    _check_fit(sheet, R_s, R_r, L_l, L_m, res, rated_keys, z_b, omega_e)
     logger.info("machine estimation: %s; relative residuals %s", sol.message, res)
     params = MachineParameters(R_s=R_s, R_r=R_r, L_ls=L_l, L_lr=L_l, L_m=L_m, poles=int(sheet.poles), J=float(J))
     return Estimate(params=replace(params, loss_torque=float(loss)), loss_torque=float(loss), residuals=res)
+
+
+#: the data-sheet field to blame for a rated quantity the fit misses
+_RESIDUAL_FIELDS = {"current": "rated_current", "power_factor": "power_factor", "efficiency": "efficiency",
+                    "torque": "rated_speed_rpm", "breakdown_ratio": "breakdown_torque_ratio"}
+
+
+def _check_fit(sheet: DataSheet, R_s, R_r, L_l, L_m, residuals, rated_keys, z_b, omega_e) -> None:
+    """Raise `DataSheetError` unless the fitted circuit is a physical machine that reproduces
+    the sheet: R_s, R_r, L_l, L_m finite and positive, R_s >= `STATOR_RESISTANCE_MIN_PU`,
+    X_l >= `LEAKAGE_REACTANCE_MIN_PU`, X_m <= `MAGNETISING_REACTANCE_MAX_PU` (per unit of
+    z_b = V_ph/I_n [Ω]: beyond them the least squares ran to a boundary of its
+    log-parameters), and every rated residual within `FIT_RESIDUAL_MAX`."""
+    pu = {"R_s": R_s / z_b, "R_r": R_r / z_b, "X_l": omega_e * L_l / z_b, "X_m": omega_e * L_m / z_b}
+    rated = {k: residuals[k] for k in rated_keys}
+    shown = (", ".join(f"{k} {v:.3g}" for k, v in pu.items()) + " per unit of V_ph/I_n; residuals "
+             + ", ".join(f"{k} {100.0 * v:+.1f} %" for k, v in rated.items()))
+    finite = all(math.isfinite(v) and v > 0.0 for v in pu.values()) and all(math.isfinite(v) for v in rated.values())
+    if not finite:
+        field, why = "rated_current", "the fit gives no finite circuit"
+    elif pu["R_s"] < STATOR_RESISTANCE_MIN_PU:
+        field, why = "efficiency", (f"the fit runs to R_s -> 0 (below {STATOR_RESISTANCE_MIN_PU:g} per unit): the "
+                                    "efficiency, power factor and breakdown torque leave no stator copper loss")
+    elif pu["X_m"] > MAGNETISING_REACTANCE_MAX_PU:
+        field, why = "power_factor", (f"the fit runs to L_m -> inf (X_m above {MAGNETISING_REACTANCE_MAX_PU:g} per "
+                                      "unit): no magnetising current is left for this power factor and breakdown torque")
+    elif pu["X_l"] < LEAKAGE_REACTANCE_MIN_PU:
+        field, why = "breakdown_torque_ratio", (f"the fit runs to L_l -> 0 (below {LEAKAGE_REACTANCE_MIN_PU:g} per "
+                                                "unit): the breakdown torque is too high for the other data")
+    else:
+        worst = max(rated, key=lambda k: abs(rated[k]))
+        if abs(rated[worst]) <= FIT_RESIDUAL_MAX:
+            return
+        field = _RESIDUAL_FIELDS[worst]
+        why = (f"the best single-cage circuit misses the rated {worst.replace('_', ' ')} by "
+               f"{100.0 * rated[worst]:+.1f} % (at most ±{100.0 * FIT_RESIDUAL_MAX:g} %)")
+    raise DataSheetError(field, getattr(sheet, field), f"{why} ({shown})")
 
 
 # --------------------------------------------------------------------------- validation (thesis C.2)

@@ -1,6 +1,6 @@
 """Run metrics for the summary and the figures: one definition of each derived quantity.
 
-``summary.json`` (`salacia.runner.summarise`, design §10) and the figures of
+``summary.json`` (`salacia.runner.summarise`, docs/user-guide/outputs.md) and the figures of
 `salacia.neptunus` (from ``results.nc``) both compute their derived quantities here, so
 a summary value and the figure of the same name always show the same thing.
 
@@ -85,7 +85,7 @@ def settlement_time(t, in_contact, complete: bool = True) -> float | None:
 
 
 def beta_observed(m_jacking, m_guides) -> float:
-    """Observed jacking share β of the leg bending moment [-] (design §6).
+    """Observed jacking share β of the leg bending moment [-] (docs/theory/jack-house.md).
 
     β = Σ m_jack·m_tot / Σ |m_tot|², m_tot = m_jack + m_guides, the sums over every
     sample and both axes: the least-squares share of the jacking couple in the total,
@@ -135,7 +135,7 @@ def rack_phase_difference(rack_displacement) -> np.ndarray:
     ``rack_displacement`` (n_t, n_chords) m: each chord's vertical displacement at its
     lowest pinion level relative to the hull there (results.nc ``rack_displacement``;
     the hull's own heave, roll and pitch are no phase difference).  Returns (n_t,) m;
-    design §10 ``rack_phase_difference_max_m`` is its maximum.
+    docs/user-guide/outputs.md ``rack_phase_difference_max_m`` is its maximum.
     """
     w = np.asarray(rack_displacement, dtype=float)
     return np.ptp(w.reshape(w.shape[0], -1), axis=1)

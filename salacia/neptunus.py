@@ -1,7 +1,7 @@
-"""Reading Salacia results and drawing the Chapter 6 figures (design §1, §10).
+"""Reading Salacia results and drawing the Chapter 6 figures (docs/development/index.md, docs/user-guide/outputs.md).
 
 A run folder ``output/<run-id>/`` holds ``results.nc`` (docs/architecture.md,
-"Results"), ``summary.json`` (design §10) and ``config.ini``.  `load_run` reads one
+"Results"), ``summary.json`` (docs/user-guide/outputs.md) and ``config.ini``.  `load_run` reads one
 into a `Run`; `build_figures` / `make_figures` draw the thesis Chapter 6 figures
 (5.6, 6.1-6.14 and the jacking dynamics) of one run or of several runs overlaid;
 `salacia.animation` writes the 3D animation from a `Run`.  `visualiser.py` and
@@ -59,7 +59,7 @@ STYLE = {"font.size": 9, "axes.labelsize": 9, "axes.titlesize": 9, "legend.fonts
          "xtick.labelsize": 8, "ytick.labelsize": 8, "axes.grid": True, "grid.alpha": 0.3,
          "lines.linewidth": 1.0, "figure.titlesize": 10}
 
-# design §10, in its table order
+# docs/user-guide/outputs.md, in its table order
 SUMMARY_KEYS = (
     "complete", "stop_reason", "t_end_s", "wall_time_s", "simulated_per_wall",
     "first_impact_time_s", "impact_count", "settlement_time_s",
@@ -189,18 +189,15 @@ def load_run(run_id: str, output_dir: str | Path = "output") -> Run:
     """
     folder = find_run(run_id, output_dir)
     try:
+        # a damaged file (truncated, time not increasing) comes back up to its last valid
+        # sample with attrs["damaged"], or raises ResultsDamagedError (a ValueError)
         with results.open_results(folder / "results.nc") as ds_file:
             ds = ds_file.load()
+    except results.ResultsDamagedError as exc:
+        raise results.ResultsDamagedError(f"run {run_id!r}: {exc}") from None
     except (OSError, ValueError) as exc:
         raise RunNotFoundError(f"run {run_id!r}: cannot read {folder / 'results.nc'} ({exc}); "
                                "is it still being created?") from None
-    if "time" in ds.dims and ds.sizes["time"]:
-        t = np.asarray(ds["time"].values, dtype=float)
-        keep = np.isfinite(t)
-        # records are appended in time order: keep the increasing, finite prefix
-        bad = np.flatnonzero(~keep | (np.diff(t, prepend=-np.inf) <= 0))
-        n_ok = bad[0] if bad.size else t.size
-        ds = ds.isel(time=slice(0, n_ok))
     summary = {}
     summary_path = folder / "summary.json"
     if summary_path.is_file():
@@ -208,6 +205,12 @@ def load_run(run_id: str, output_dir: str | Path = "output") -> Run:
             summary = json.loads(summary_path.read_text())
         except json.JSONDecodeError as exc:
             log.warning("run %s: summary.json unreadable (%s); ignored", run_id, exc)
+    damaged = str(ds.attrs.get("damaged", ""))
+    if damaged:
+        # the summary describes the run, not the damaged file: never report it complete
+        said = summary.get("stop_reason")
+        summary = {**summary, "complete": False,
+                   "stop_reason": f"{damaged} (the run said: {said})" if said else damaged}
     attrs_complete = bool(int(ds.attrs.get("complete", 0)))
     complete = bool(summary.get("complete", attrs_complete)) if summary else attrs_complete
     reason = summary.get("stop_reason") or str(ds.attrs.get("stop_reason", "")).strip() or "unknown"
@@ -259,7 +262,7 @@ def _format_cell(value) -> str:
 def summary_table(runs: Sequence[Run]) -> str:
     """CSV of the summary metrics side by side: one row per key, one column per run.
 
-    Rows follow the design §10 table, then any further keys in any summary; an empty
+    Rows follow the table of docs/user-guide/outputs.md, then any further keys in any summary; an empty
     cell is a null (the quantity did not occur) or a key the run did not write.
     """
     summaries = [_flat_legs(run.summary) for run in runs]

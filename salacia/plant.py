@@ -285,7 +285,7 @@ the observed DOFs and their basis rows; ``omega2`` ω² [1/s²], ``damp`` modal 
 ``obs_dof``; ``z_tip_ref`` spudcan tip height at q = 0 [m]; ``spud_arm`` the node's height
 above the tip, where the soil reaction acts (`seabed.SeabedParams.arm`) [m]; ``iargs`` `jacking.InterfaceArgs`,
 ``sargs``/``hargs`` the seabed law's arguments (`seabed.SeabedParams`); drivetrain
-(design §6, `jacking.JackingParameters`' names): ``k_gear`` [N m/rad], ``c_gear``
+(docs/theory/jack-house.md, `jacking.JackingParameters`' names): ``k_gear`` [N m/rad], ``c_gear``
 [N m s/rad], ``n_gear`` [-], ``r_pinion`` [m], ``J_pinion``, ``J_rotor`` [kg m²];
 losses: ``eta_gear`` the gearbox efficiency (`jacking.gear_friction_torque`), ``tau_loss``
 [N m] the machines' shaft loss torque (`machine.shaft_loss_torque`);
@@ -626,7 +626,7 @@ def _leg_hydro_forces(t, x, xd, q, v, f_obs, lg):
 @nb.njit(cache=True)
 def _leg_rhs(t, y, dy, tau_m, history, hq, hv, o, lg, brake):
     """One leg instance at time ``t`` [s]: writes its parts of ``dy`` (leg eq. 2.1 in the
-    basis with the hydrodynamic loads of `leg_hydro` when on, drivetrain design §6) and
+    basis with the hydrodynamic loads of `leg_hydro` when on, drivetrain of docs/theory/jack-house.md) and
     returns its interface force on the hull (6,)."""
     xs, vs = o.leg_x + lg.x0, o.leg_v + lg.x0
     x = y[xs:xs + lg.n_x]
@@ -820,7 +820,7 @@ def mechanical_energy(y, model, bases, P: Plant) -> float:
 
 def initial_state(model, bases, layout: StateLayout, controller, cfg: Config, v_dc: float,
                   brake: bool = False):
-    """Initial state vector and the command held from t = 0 (design §2, issue 6 item 2).
+    """Initial state vector and the command held from t = 0 (docs/architecture.md, issue 6 item 2).
 
     ``equilibrium``: every leg hanging in its pinions (`jack_house_linear.static_hanging_state`), the
     hull at its draught, all moving rigidly at the initial setpoint v*(0) (0 with a

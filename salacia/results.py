@@ -48,7 +48,7 @@ log = logging.getLogger(__name__)
 
 __all__ = ["Series", "RUN_SERIES", "ResultsWriter", "OutputWriteError", "RunFolderError", "new_run_dir",
            "check_run_dir", "write_json_atomic", "reserve_space", "release_space", "CF_CONVENTIONS",
-           "TIME_UNITS", "open_results", "hull_displacement"]
+           "TIME_UNITS", "open_results", "ResultsDamagedError", "hull_displacement"]
 
 #: the CF conventions version results.nc follows
 CF_CONVENTIONS = "CF-1.10"
@@ -157,13 +157,167 @@ RUN_SERIES: dict[str, Series] = {
 }
 
 
+class ResultsDamagedError(ValueError):
+    """results.nc holds no valid sample: truncated before its first complete record, or not
+    readable as netCDF (the message says which)."""
+
+
+#: bytes per value of the netCDF classic types (NC_BYTE .. NC_UINT64)
+_NC_TYPE_SIZES = {1: 1, 2: 1, 3: 2, 4: 4, 5: 4, 6: 8, 7: 1, 8: 2, 9: 4, 10: 8, 11: 8}
+
+
+def _netcdf3_layout(path: Path):
+    """``(n_records_in_header, n_complete_records, fixed_end, file_bytes)`` of a netCDF-3
+    file (CDF-1, CDF-2 or CDF-5) from its header: the records whose every variable lies
+    within the file, the byte where its fixed-size (non-record) data ends and the file's
+    size; None for another format (netCDF-4/HDF5 detects its own damage).  ValueError if
+    the header itself is cut off."""
+    with open(path, "rb") as f:
+        file_bytes = os.fstat(f.fileno()).st_size
+        head = f.read(1 << 16)
+        if head[:3] != b"CDF" or len(head) < 4 or head[3] not in (1, 2, 5):
+            return None
+        return _parse_netcdf3_header(f, head, file_bytes)
+
+
+def _parse_netcdf3_header(f, head: bytes, file_bytes: int):
+    """`_netcdf3_layout` of the open file ``f`` whose first bytes are ``head``."""
+    version = head[3]
+    pos = 4
+
+    def take(n: int) -> bytes:
+        nonlocal pos, head
+        if pos + n > len(head):  # a long header (long attributes): read on
+            head += f.read(max(n, 1 << 16))
+            if pos + n > len(head):
+                raise ValueError(f"header cut off at {len(head)} bytes")
+        pos += n
+        return head[pos - n:pos]
+
+    def count() -> int:  # NON_NEG (int64 in CDF-5)
+        return int.from_bytes(take(8 if version == 5 else 4), "big", signed=version == 5)
+
+    def name() -> str:
+        n = count()
+        text = take(n)
+        take(-n % 4)
+        return text.decode("utf-8", "replace")
+
+    def attributes() -> None:
+        tag, n = int.from_bytes(take(4), "big"), count()
+        for _ in range(n if tag else 0):
+            name()
+            nc_type = int.from_bytes(take(4), "big")
+            size = count() * _NC_TYPE_SIZES.get(nc_type, 1)
+            take(size + (-size % 4))
+
+    n_records = int.from_bytes(take(8 if version == 5 else 4), "big")
+    streaming = n_records in (0xFFFFFFFF, 0xFFFFFFFFFFFFFFFF)
+    dim_sizes = []
+    tag, n = int.from_bytes(take(4), "big"), count()
+    for _ in range(n if tag else 0):
+        name()
+        dim_sizes.append(count())
+    attributes()
+    tag, n = int.from_bytes(take(4), "big"), count()
+    fixed_end, record_vars = 0, []  # record_vars: (begin, bytes per record)
+    for _ in range(n if tag else 0):
+        name()
+        dim_ids = [count() for _ in range(count())]
+        attributes()
+        nc_type = int.from_bytes(take(4), "big")
+        count()  # vsize (capped for huge variables: recomputed below)
+        begin = int.from_bytes(take(4 if version == 1 else 8), "big")
+        shape = [dim_sizes[d] for d in dim_ids]
+        is_record = bool(shape) and shape[0] == 0
+        n_bytes = int(np.prod(shape[1:] if is_record else shape, dtype=np.int64)) * _NC_TYPE_SIZES.get(nc_type, 1)
+        if is_record:
+            record_vars.append((begin, n_bytes))
+        else:
+            fixed_end = max(fixed_end, begin + n_bytes)
+    if not record_vars:
+        return 0, 0, fixed_end, file_bytes
+    # one record: each variable padded to 4 bytes, except a lone record variable
+    record_bytes = (record_vars[0][1] if len(record_vars) == 1
+                    else sum(b + (-b % 4) for _, b in record_vars))
+    record_end = max(begin + b for begin, b in record_vars)  # end of the first record's data
+    n_in_file = 0 if file_bytes < record_end or record_bytes == 0 else (file_bytes - record_end) // record_bytes + 1
+    if streaming:
+        n_records = n_in_file
+    return n_records, min(n_records, n_in_file), fixed_end, file_bytes
+
+
+def _file_damage(path: Path) -> tuple[int | None, str]:
+    """From the header alone: how many records a netCDF-3 file really holds (None: all it
+    counts, or not netCDF-3) and why not all ("" when it is whole; a truncated file would
+    read its missing data as zeros).  Raises `ResultsDamagedError` when none remain."""
+    try:
+        layout = _netcdf3_layout(path)
+    except ValueError as exc:
+        raise ResultsDamagedError(f"{path}: damaged ({exc})") from None
+    if layout is None:
+        return None, ""
+    n_header, n_complete, fixed_end, file_bytes = layout
+    if file_bytes < fixed_end:
+        raise ResultsDamagedError(f"{path}: no valid sample: the file is truncated ({file_bytes} bytes, "
+                                  f"before the end of its fixed data at {fixed_end} bytes)")
+    if n_complete < n_header:
+        return n_complete, (f"the file is truncated ({file_bytes} bytes): it holds {n_complete} of the "
+                            f"{n_header} records its header counts")
+    return None, ""
+
+
+def _valid_time_count(ds: xr.Dataset, n_time: int) -> tuple[int, str]:
+    """How many of the first ``n_time`` samples have a finite, strictly increasing time
+    (records are appended in time order), and why not all ("" when they do)."""
+    if not n_time or "time" not in ds.variables:
+        return n_time, ""
+    t = np.asarray(ds["time"].values[:n_time], dtype=float)
+    bad = np.flatnonzero(~np.isfinite(t) | (np.diff(t, prepend=-np.inf) <= 0))
+    if not bad.size:
+        return n_time, ""
+    k = int(bad[0])
+    if k == 0:
+        return 0, f"time is not finite at its first sample ({t[0]!r})"
+    return k, f"time is not finite and increasing after sample {k} (t = {t[k - 1]:.6g} s, then {t[k]:.6g} s)"
+
+
 def open_results(path: str | Path) -> xr.Dataset:
     """A results.nc, opened lazily (close it, or use it as a context manager), with its
     time in seconds from the start of the run: ``decode_times=False``, as the nominal
     epoch of `TIME_UNITS` would make dates of them.  A file written before the hull's
     series were split (one ``hull_displacement`` over ``hull_dof``, units "m, rad") gets
-    ``hull_translation`` and ``hull_rotation`` in its place, so readers see one layout."""
-    ds = xr.open_dataset(path, engine="netcdf4", decode_times=False)
+    ``hull_translation`` and ``hull_rotation`` in its place, so readers see one layout.
+
+    A damaged file (truncated, copied while written, time not increasing) is read up to its
+    last valid sample, with a one-line warning saying how many samples were kept and why;
+    its ``attrs`` then say ``complete = 0``, and ``stop_reason`` and ``damaged`` the reason.
+    `ResultsDamagedError` (a ValueError) when no valid sample remains, or when the file is
+    not readable netCDF."""
+    path = Path(path)
+    n_valid, why = _file_damage(path)
+    try:
+        ds = xr.open_dataset(path, engine="netcdf4", decode_times=False)
+    except (OSError, RuntimeError, ValueError) as exc:
+        raise ResultsDamagedError(f"{path}: not a readable netCDF file ({exc})") from None
+    n_time = ds.sizes.get("time", 0)
+    try:
+        n_time_ok, why_time = _valid_time_count(ds, n_time if n_valid is None else n_valid)
+    except (OSError, RuntimeError, ValueError) as exc:
+        ds.close()
+        raise ResultsDamagedError(f"{path}: time not readable ({exc})") from None
+    if why_time:
+        n_valid, why = n_time_ok, (f"{why}; {why_time}" if why else why_time)
+    if why:
+        if n_valid == 0:
+            ds.close()
+            raise ResultsDamagedError(f"{path}: no valid sample: {why}")
+        reason = f"results.nc damaged: {why}; kept {n_valid} of {n_time} samples"
+        log.warning("%s: %s; kept the first %d of %d samples (up to t = %.6g s)", path, why, n_valid, n_time,
+                    float(ds["time"].values[n_valid - 1]))
+        whole = ds
+        ds = ds.isel(time=slice(0, n_valid)).assign_attrs(complete=0, stop_reason=reason, damaged=reason)
+        ds.set_close(whole.close)
     if "hull_displacement" not in ds.variables or "hull_translation" in ds.variables:
         return ds
     q = ds["hull_displacement"].drop_vars("hull_dof", errors="ignore")
@@ -211,7 +365,7 @@ class ResultsWriter:
               "source": "Salacia coupled simulation: Capytaine BEM hull, Timoshenko FE truss leg, "
                         "rack-and-pinion jacking, induction machines, inverters and control, seabed "
                         f"(integrator {attrs.get('integrator', 'n/a')})",
-              "references": "docs/architecture.md (variables and units); shared/design/salacia-design.md"}
+              "references": "docs/architecture.md (variables and units)"}
         init = xr.Dataset(attrs={**cf, **attrs, "complete": 0, "stop_reason": "running".ljust(STATUS_RESERVE)})
         for dim, values in coords.items():
             init.coords[dim] = (dim, np.asarray(values), {"long_name": DIM_LONG_NAMES.get(dim, f"{dim} index")})

@@ -1,7 +1,7 @@
 """A run on disk: run folder, run.log, streamed results.nc, progress bar, summary.json.
 
 `run_simulation` wraps a `salacia.triton.Simulation` with everything a run leaves behind
-(design §10): ``output/<run-id>/config.ini`` (as run), ``run.log``, ``results.nc``
+(docs/user-guide/outputs.md): ``output/<run-id>/config.ini`` (as run), ``run.log``, ``results.nc``
 (streamed at the output rate, readable after a kill), ``summary.json`` (the metrics an
 engineer checks first, `summarise`).
 
@@ -20,6 +20,7 @@ import functools
 import logging
 import logging.handlers
 import math
+import os
 import shutil
 import sys
 import time as _time
@@ -43,7 +44,7 @@ from salacia.triton import DriveTrip, Simulation, SimulationError, StopRequested
 log = logging.getLogger(__name__)
 
 __all__ = ["run_simulation", "RunResult", "summarise", "SummaryAccumulator", "Interrupted", "RunFolderError",
-           "EXIT_COMPLETE", "EXIT_BAD_INPUT", "EXIT_STOPPED", "EXIT_OUTPUT"]
+           "check_run_path", "EXIT_COMPLETE", "EXIT_BAD_INPUT", "EXIT_STOPPED", "EXIT_OUTPUT"]
 
 #: exit status of solver.py (README): the run completed; bad input (config, curve files,
 #: geometry, BEM size, run folder) and nothing written; the integration diverged or a drive
@@ -54,6 +55,62 @@ EXIT_COMPLETE, EXIT_BAD_INPUT, EXIT_STOPPED, EXIT_OUTPUT = 0, 2, 3, 4
 #: bytes held in the run folder for the summary of a run stopped by a full disk
 SUMMARY_RESERVE_BYTES = 65536
 _RESERVE_NAME = ".summary-reserve"
+#: bytes the longest file name in a run folder adds to its path (``/`` and, e.g., a
+#: temporary ``summary.json.<random>.tmp``), with room to spare
+_RUN_FILE_NAME_BYTES = 64
+#: limits where ``os.pathconf`` cannot tell (POSIX systems without it, Windows): bytes of
+#: one file name (NAME_MAX) and of a path (PATH_MAX) on Linux
+_NAME_MAX_DEFAULT, _PATH_MAX_DEFAULT = 255, 4096
+
+
+def _path_limit(folder: Path, name: str, default: int) -> int:
+    try:
+        limit = os.pathconf(folder, name)
+    except (AttributeError, ValueError, OSError):  # no pathconf, unknown name, not supported
+        return default
+    return default if limit is None or limit <= 0 else int(limit)
+
+
+def _exists(path: Path) -> bool:
+    try:
+        return path.exists()
+    except OSError:  # e.g. its name too long (ENAMETOOLONG): not there
+        return False
+
+
+def _shown(text: str, n_chars: int = 40) -> str:
+    return repr(text) if len(text) <= n_chars else f"{text[:n_chars]!r}... ({len(text)} characters)"
+
+
+def check_run_path(output_dir, run_id: str | None = None) -> None:
+    """Raise `RunFolderError` if the run folder ``output_dir/<run-id>/`` cannot be named on
+    its file system: a run id, or a folder of ``output_dir`` still to be created, longer
+    than a file name may be (NAME_MAX bytes, 255 on Linux's file systems), or the folder's
+    path with its files longer than a path may be (PATH_MAX bytes, 4096); both from
+    ``os.pathconf`` of the nearest existing folder where available.  Before the model is
+    built, so that such a name costs no build.  Default run id (None): seconds since 1970."""
+    output_dir = Path(output_dir)
+    probe = output_dir
+    missing = []  # the folders of output_dir to be created, outermost last
+    while not _exists(probe) and probe.parent != probe:
+        missing.append(probe.name)
+        probe = probe.parent
+    if not probe.is_dir():
+        return  # not a folder: `check_run_dir` says so
+    name_max = _path_limit(probe, "PC_NAME_MAX", _NAME_MAX_DEFAULT)
+    path_max = _path_limit(probe, "PC_PATH_MAX", _PATH_MAX_DEFAULT)
+    names = [("--run-id", run_id)] if run_id is not None else []
+    names += [(f"output folder {_shown(str(output_dir))}: folder", m) for m in reversed(missing)]
+    for what, name in names:
+        n_bytes = len(os.fsencode(name))
+        if n_bytes > name_max:
+            raise RunFolderError(f"{what} {_shown(name)} is {n_bytes} bytes long; a file name on the file "
+                                 f"system of {probe} may have at most {name_max} bytes")
+    run_dir = output_dir / (run_id if run_id is not None else str(int(_time.time())) + "-9999")
+    n_bytes = len(os.fsencode(str(run_dir))) + _RUN_FILE_NAME_BYTES
+    if n_bytes > path_max:
+        raise RunFolderError(f"run folder {_shown(str(run_dir))}: its files' paths would be up to {n_bytes} "
+                             f"bytes long; a path on the file system of {probe} may have at most {path_max}")
 
 
 @dataclass
@@ -151,7 +208,7 @@ def _finite_or_none(value: float):
 
 def summarise(acc: SummaryAccumulator, model, cfg: Config, complete: bool, stop_reason: str,
               wall_time: float, extremes=None) -> dict:
-    """summary.json (design §10): SI units, null where a quantity did not occur.
+    """summary.json (docs/user-guide/outputs.md): SI units, null where a quantity did not occur.
 
     The derived quantities are those of `salacia.metrics`, which the figures use too.
     ``extremes``: the run's `salacia.extremes.Extremes`, tracked at every accepted step;
@@ -342,20 +399,21 @@ def _coords(sim):
 
 def run_simulation(cfg: Config, run_id: str | None = None, output_dir=None, progress: bool = True,
                    model=None, options: RunOptions = RunOptions()) -> RunResult:
-    """Run ``cfg`` into a new run folder ``output_dir/<run-id>/`` (design §10).
+    """Run ``cfg`` into a new run folder ``output_dir/<run-id>/`` (docs/user-guide/outputs.md).
 
     ``model``: the built `geometrybuilder.Model` (built here from ``cfg`` if None, BEM from
     ``[hull] bemCacheDir``); ``options``: `plant.RunOptions`.
 
     Raises, before anything is written: `salacia.config.ConfigError` (bad input: the run
     checks, the seabed curve files, the jack-house geometry, the BEM's size),
-    `RunFolderError` (invalid or existing run id, unusable output folder), `Interrupted`
+    `RunFolderError` (invalid, too long or existing run id, unusable output folder), `Interrupted`
     (SIGINT/SIGTERM during the build).  Every stop after the run folder exists is a
     `RunResult` (``complete`` False, ``stop_reason``, ``outcome``).
     """
     t_wall0 = _time.perf_counter()
     check_run(cfg, controlled=not options.brake)
     parent = Path(output_dir or cfg.output.directory)
+    check_run_path(parent, run_id)
     check_run_dir(parent, run_id)
     guard = SignalGuard(raising=True, what="during the model build; nothing was written").install()
     root = logging.getLogger()
@@ -372,7 +430,7 @@ def run_simulation(cfg: Config, run_id: str | None = None, output_dir=None, prog
         if model is None:
             model = build_model(cfg, bem_cache_dir=cfg.hull.bem_cache_dir)
         sim = Simulation(cfg, model, options)
-        guard.raising = False  # from here a first signal stops the run at its next output sample
+        guard.raising = False  # from here a first signal stops the run within `triton.STOP_POLL_SPAN`
         try:
             run_id, run_dir = new_run_dir(parent, run_id)
         except (FileExistsError, ValueError) as exc:  # taken since check_run_dir, or invalid
@@ -415,7 +473,8 @@ def run_simulation(cfg: Config, run_id: str | None = None, output_dir=None, prog
         t_end = cfg.simulation.duration
         bar, on_progress = _progress_bar(t_end, run_id) if progress else (None, None)
         try:
-            sim.run(t_end, stream.on_output, should_stop=lambda: guard.reason, progress=on_progress)
+            sim.run(t_end, stream.on_output, should_stop=lambda: guard.reason, progress=on_progress,
+                    interruptible=guard.raising_now)
             complete, reason, outcome = True, "completed", "completed"
         except StopRequested as exc:
             reason, outcome = exc.reason, "interrupted"

@@ -1,4 +1,4 @@
-"""Sea model: a regular oblique Airy wave (thesis 3.5.2.2, 5.2.1; design §3) and an
+"""Sea model: a regular oblique Airy wave (thesis 3.5.2.2, 5.2.1; docs/theory/sea.md) and an
 irregular sea, the linear superposition of many such waves drawn from a spectrum
 (JONSWAP/Pierson-Moskowitz of DNV-RP-C205 §3.5.5, or a user's S(omega) table);
 docs/sea-states.md.
@@ -73,6 +73,10 @@ __all__ = [
     "irregular_velocity_kernel",
     "irregular_acceleration_kernel",
     "irregular_dynamic_pressure_kernel",
+    "MICHE_STEEPNESS",
+    "DEPTH_LIMITED_BREAKING_RATIO",
+    "breaking_wave_height",
+    "sea_state_steepness_limit",
 ]
 
 LOG = logging.getLogger(__name__)
@@ -135,6 +139,33 @@ def group_velocity(omega, depth, g=9.81):
     ratio = np.where(kd2 < 700.0, kd2 / np.sinh(np.minimum(kd2, 700.0)), 0.0)
     c_g = 0.5 * np.asarray(omega) / k * (1.0 + ratio)
     return float(c_g) if np.ndim(c_g) == 0 else c_g
+
+
+# --------------------------------------------------------------------------- breaking limits
+
+#: Miche (1944) limiting steepness of a progressive wave of permanent form in depth d:
+#: H/L <= 0.142 tanh(K d) (0.142 ≈ 1/7 in deep water, Stokes' limit)
+MICHE_STEEPNESS = 0.142
+#: depth-limited breaking of a wave of height H in depth d: H/d <= 0.78 (McCowan 1894,
+#: the solitary wave; the shallow-water limit of the surf zone)
+DEPTH_LIMITED_BREAKING_RATIO = 0.78
+
+
+def breaking_wave_height(period, depth, g=9.81) -> float:
+    """Highest wave [m] of ``period`` [s] in ``depth`` [m] that does not break: the smaller of
+    the Miche limit 0.142 tanh(K d) L (L = 2π/K of the linear dispersion, eq. 3.10) and the
+    depth limit 0.78 d."""
+    k = float(wave_number(2.0 * math.pi / period, depth, g))
+    return min(MICHE_STEEPNESS * math.tanh(k * depth) * 2.0 * math.pi / k, DEPTH_LIMITED_BREAKING_RATIO * depth)
+
+
+def sea_state_steepness_limit(peak_period) -> float:
+    """Limiting average steepness S_p = 2π Hs/(g Tp²) [-] of a sea state of peak period
+    ``peak_period`` [s] (Hs over the deep-water wavelength at Tp): 1/15 for Tp <= 8 s, 1/25
+    for Tp >= 15 s, linear between (DNV-RP-C205 §3.5.5, the steepness bound of the
+    JONSWAP sea states)."""
+    t = min(max((peak_period - 8.0) / 7.0, 0.0), 1.0)
+    return 1.0 / 15.0 + t * (1.0 / 25.0 - 1.0 / 15.0)
 
 
 # --------------------------------------------------------------------------- kernels

@@ -1,4 +1,4 @@
-"""Spudcan-and-seabed contact law: the seabed reaction on the spudcan node (design §7).
+"""Spudcan-and-seabed contact law: the seabed reaction on the spudcan node (docs/theory/seabed.md).
 
 One job: the reaction the time integration applies, from penetration curves read by
 `salacia.seabed_curves` (ISO 19905-1 A.9.3 / SNAME T&R 5-5A bearing capacity and
@@ -19,7 +19,7 @@ depth of the spudcan *tip* below the seabed, p = max(0, -z_tip), z_tip = z_node 
 The reaction is the force on the spudcan: F_z >= 0 (compression only), horizontal force
 opposing the displacement from the origin, moments opposing the rotation.  SI units.
 
-Regularisation of the virgin switch (design §7): the thesis' law switches a component
+Regularisation of the virgin switch (docs/theory/seabed.md): the thesis' law switches a component
 on when its displacement and velocity agree; here the switch is `smooth_switch`, C¹ over
 a band of the speed into the soil (``[seabed] velocityBand``, 5 mm/s; rotations
 band/R).  It is exactly 0 while moving out, so the law stays purely dissipative.
@@ -203,7 +203,7 @@ def seabed_reaction(z_tip, w_dot, x, y, u_dot, v_dot, rot_x, rot_y, rot_x_dot, r
     p = -z_tip
     if p <= 0.0:
         return force, moment, 0.0
-    # vertical (design §7): virgin V(p) while moving down; memory elastic below p_max
+    # vertical (docs/theory/seabed.md): virgin V(p) while moving down; memory elastic below p_max
     p_max = history[0]
     if law == LAW_MEMORY and p < p_max:
         v_peak = _interp_extrapolate(p_v, v_v, p_max)

@@ -1,4 +1,4 @@
-"""Seabed penetration curves of a spudcan: generation, CSV files, command line (design §7).
+"""Seabed penetration curves of a spudcan: generation, CSV files, command line (docs/theory/seabed.md).
 
 One job: turn soil parameters into the three curves the contact law reads, and read and
 write them.  Run once, offline; a simulation uses this module only while building
@@ -195,7 +195,7 @@ class Spudcan:
 
 # The shipped soils (seabed_curves/README.md gives the sources of the numbers).
 SOILS: dict[str, Soil] = {
-    # medium dense silica sand; design §7: φ' 30°, γ' 10 kN/m^3; δ = φ' − 5° (SNAME 5-5A)
+    # medium dense silica sand; docs/theory/seabed.md: φ' 30°, γ' 10 kN/m^3; δ = φ' − 5° (SNAME 5-5A)
     "medium_dense_sand": Soil("medium_dense_sand", "sand", friction_angle_deg=30.0,
                               interface_friction_angle_deg=25.0, unit_weight_sand=10.0e3,
                               moment_factor_sand=0.075, shear_modulus=20.0e6, poisson_ratio=0.3),
@@ -401,7 +401,7 @@ def generate_curves(soil: Soil, spudcan: Spudcan, p_max: float = 20.0, n_points:
     V(p) from `vertical_capacity`; H(u, p) = min(K_H(p) u, H_max(p)) and
     M(θ, p) = min(K_R(p) θ, M_max(p)): the elastic footing stiffness of the current
     bearing diameter B(p), capped by the sliding and moment capacities (elastic-perfectly
-    plastic, design §7).  ``command`` is recorded in the header.
+    plastic, docs/theory/seabed.md).  ``command`` is recorded in the header.
 
     The columns are one geometric axis shared by all rows (ratio 1.34 at 41 columns), so
     the interpolated row rises along a secant from the last elastic column to the first
@@ -657,7 +657,7 @@ def load_curves(folder) -> SeabedCurves:
 def main(argv=None) -> int:
     """``python -m salacia.seabed_curves generate --soil NAME --out DIR [...]``."""
     parser = argparse.ArgumentParser(prog="python -m salacia.seabed_curves",
-                                     description="Seabed penetration curves (design §7).")
+                                     description="Seabed penetration curves (docs/theory/seabed.md).")
     sub = parser.add_subparsers(dest="command", required=True)
     gen = sub.add_parser("generate", help="generate and write a curve set")
     gen.add_argument("--soil", required=True, choices=sorted(SOILS))

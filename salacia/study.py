@@ -3,8 +3,9 @@
 This module's one job is the *definition* of a study; nothing here runs or writes.  A
 *study file* (INI, like ``config.ini``) names a base config, the axes (config keys and
 their values) and the criteria; `load_study` turns it into a validated `Study` whose
-`Case` s are ordinary run configs, every one checked with `salacia.config.load_config`
-and `salacia.config.check_run` before any case starts.  The criteria (`Criterion`,
+`Case` s are ordinary run configs, every one checked with `salacia.config.load_config`,
+`salacia.config.check_run` and `salacia.geometrybuilder.check_model` (the model checks
+that need no BEM) before any case starts.  The criteria (`Criterion`,
 `DEFAULT_CRITERIA`) and the summary metrics they apply to (`summary_metric_names`,
 `metric_units`) are defined here too.
 
@@ -193,7 +194,7 @@ def metric_units(name: str) -> str:
 
 
 def summary_metric_names() -> tuple[str, ...]:
-    """The numeric ``summary.json`` metrics of a run (design §10 order), timings excluded.
+    """The numeric ``summary.json`` metrics of a run (the order of docs/user-guide/outputs.md), timings excluded.
 
     From `salacia.neptunus.SUMMARY_KEYS`, the table the figures read too.
     """
@@ -703,21 +704,33 @@ def _criterion(metric: str, value: str | None, known: Sequence[str], src: str) -
 
 def _validated_cases(candidates: Sequence[Case], base_path: Path, common: Mapping[str, str], kind: str,
                      skip_invalid: bool, src: str) -> tuple[list[Case], list[tuple[Case, str]], dict]:
-    """Every case's config through `salacia.config.load_config` and the run checks of
+    """Every case's config through `salacia.config.load_config`, the run checks of
     `salacia.config.check_run` (those solver.py applies before a run, e.g. a DTC sampling
-    frequency too low for the machine): the valid cases, the skipped ``(case, reason)``
-    refused combinations of a ``[grid]``, and ``{case name: Config}``."""
+    frequency too low for the machine) and the model checks that need no BEM
+    (`salacia.geometrybuilder.check_model`: seabed curves against ``[seabed]``, the jack
+    house, the machine data sheet, ...), all before the first case starts: the valid
+    cases, the skipped ``(case, reason)`` refused combinations of a ``[grid]``, and
+    ``{case name: Config}``."""
     from salacia.config import ConfigError, check_run, load_config
+    from salacia.geometrybuilder import check_model
 
     configs, cases, failed = {}, [], []
     for case in candidates:
         try:
-            cfg = load_config(base_path, {**common, **dict(case.overrides)})
+            cfg = _absolute_paths(load_config(base_path, {**common, **dict(case.overrides)}))
             check_run(cfg)  # study cases always run driven (study_runner: no braked runs)
         except ConfigError as exc:
             failed.append((case, exc))
             continue
-        configs[case.name] = _absolute_paths(cfg)
+        try:
+            check_model(cfg)  # the config as the case runs it (paths absolute)
+        except ConfigError as exc:
+            failed.append((case, exc))
+            continue
+        except Exception as exc:  # noqa: BLE001 - a model the builder cannot build: refuse, one line
+            raise StudyError(f"{src}: case {case.name!r}: the model cannot be built: "
+                             f"{type(exc).__name__}: {_one_line(exc)}") from None
+        configs[case.name] = cfg
         cases.append(case)
     skipped = []
     if failed:
@@ -738,10 +751,16 @@ def _validated_cases(candidates: Sequence[Case], base_path: Path, common: Mappin
 
 def _absolute_paths(cfg):
     """The case's config with the BEM cache and seabed curve folders absolute (workers may
-    run elsewhere: README "Studies", shared output)."""
+    run elsewhere: README "Studies", shared output).  Seabed curve folders are found as a
+    run finds them (the working directory, then the repository root: shipped data)."""
+    from salacia.seabed import _resolve_folder
+
     over = {}
     if not Path(cfg.hull.bem_cache_dir).is_absolute():
         over["hull.bemCacheDir"] = str(Path(cfg.hull.bem_cache_dir).resolve())
-    if not Path(cfg.seabed.curves).is_absolute():
-        over["seabed.curves"] = str(Path(cfg.seabed.curves).resolve())
+    if cfg.seabed.curves.strip() and not Path(cfg.seabed.curves).is_absolute():
+        over["seabed.curves"] = str(_resolve_folder(cfg.seabed.curves).resolve())
+    leg_curves = tuple(getattr(getattr(cfg, "vessel", None), "leg_seabed_curves", ()) or ())
+    if any(not Path(c).is_absolute() for c in leg_curves):
+        over["vessel.legSeabedCurves"] = ", ".join(str(_resolve_folder(c).resolve()) for c in leg_curves)
     return cfg.with_overrides(over) if over else cfg

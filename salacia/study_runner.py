@@ -21,6 +21,12 @@ study folder holds ``study.lock`` (host, PID) while a client runs it: a second s
 refuses (`StudyLocked`); a lock whose process is gone is taken over.  Each running
 case holds ``.running/<case>.lock`` (host, PID, worker) so that a case still running
 on a cluster after its client was killed is waited for, not run twice.
+
+``status.json`` gives every case as ``pending``, ``running`` (from its case lock: the
+worker's address, else host:pid, and the start time), ``complete``, ``failed`` or
+``skipped``.  An output folder that cannot be created or written is refused before
+anything is created (`check_study_dir`); a write that fails later (disk full) raises
+`StudyOutputError` after removing what the study created, unless a case has run there.
 """
 
 from __future__ import annotations
@@ -45,13 +51,68 @@ from salacia.study_results import study_dataset, write_dataset_atomic
 log = logging.getLogger(__name__)
 
 __all__ = [
-    "StudyLocked", "StudyLock", "CaseLock", "CaseTask", "CaseOutcome", "StudyReport", "execute_case",
-    "run_study", "read_complete_summary", "read_json_or_none", "move_aside",
+    "StudyLocked", "StudyOutputError", "check_study_dir", "StudyLock", "CaseLock", "CaseTask", "CaseOutcome",
+    "StudyReport", "execute_case", "run_study", "read_complete_summary", "read_json_or_none", "move_aside",
 ]
 
 
 class StudyLocked(RuntimeError):
     """Another live process runs this study (``study.lock``)."""
+
+
+class StudyOutputError(StudyError):
+    """The study folder cannot be created or written (not a folder, read-only, disk full)."""
+
+
+#: bytes written (and synced) by `check_study_dir`'s probe: a full disk refuses them
+PROBE_BYTES = 65536
+
+
+def _missing_folders(folder: Path) -> list[Path]:
+    """``folder`` and its ancestors that do not exist yet, deepest first."""
+    missing = []
+    while not folder.exists() and folder.parent != folder:
+        missing.append(folder)
+        folder = folder.parent
+    return missing
+
+
+def check_study_dir(study: Study, where: str = "--output-dir") -> None:
+    """Raise `StudyOutputError` now, before anything is created, when the study folder
+    cannot be created and written: a path through a file, a read-only folder or file
+    system, a full disk (a small probe file is written, synced and removed).  ``where``:
+    how the user gave the folder (``--output-dir`` or the base config's ``[output]
+    directory``), for the message."""
+    root, d = study.output_root, study.study_dir
+    shown = f"{where} {root}"
+    missing = _missing_folders(d)
+    existing = missing[-1].parent if missing else d
+    if not existing.is_dir():
+        raise StudyOutputError(f"{shown}: {existing} is not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise StudyOutputError(f"{shown}: {existing} is not writable (permission denied)")
+    probe = existing / f".salacia-probe-{os.getpid()}"
+    try:
+        fd = os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        try:
+            os.write(fd, b"\0" * PROBE_BYTES)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    except OSError as exc:
+        raise StudyOutputError(f"{shown}: cannot write in {existing} ({_why(exc)})") from None
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(probe)
+
+
+def _why(exc: BaseException) -> str:
+    """A write error as a few words: its system message, "disk full" when it is."""
+    import errno
+
+    code = getattr(exc, "errno", None)
+    text = os.strerror(code) if code else " ".join(str(exc).split())
+    return f"{text}: disk full" if code in (errno.ENOSPC, errno.EDQUOT) else text
 
 
 # =========================================================================== locks
@@ -342,6 +403,31 @@ def _bokeh_available() -> bool:
     return importlib.util.find_spec("bokeh") is not None
 
 
+def _served_dashboard(client, timeout_s: float = 3.0) -> str | None:
+    """The dashboard address the scheduler reports (its ``dashboard`` service: host of its
+    address, that port), when the dashboard is served there; None otherwise.  A scheduler
+    started with ``--no-dashboard`` still serves HTTP (health, metrics) on that port, but
+    not the dashboard's ``/status`` page: the page is asked for."""
+    import urllib.error
+    import urllib.request
+
+    try:
+        info = client.scheduler_info(n_workers=0)
+        port = (info.get("services") or {}).get("dashboard")
+        address = str(info.get("address") or client.scheduler.address)
+    except Exception:  # noqa: BLE001 - no answer: no dashboard line
+        return None
+    if not port or "://" not in address or address.startswith("inproc"):
+        return None
+    host = address.split("://", 1)[1].rsplit(":", 1)[0]
+    link = f"http://{host}:{port}/status"
+    try:
+        with urllib.request.urlopen(link, timeout=timeout_s) as response:
+            return link if response.status == 200 else None
+    except (urllib.error.URLError, OSError, ValueError):
+        return None
+
+
 def run_study(study: Study, workers: int | None = None, scheduler: str | None = None,
               progress: bool = True, echo: Callable[[str], None] = print) -> StudyReport:
     """Run a study's pending cases and keep ``study.nc`` up to date.
@@ -362,11 +448,73 @@ def run_study(study: Study, workers: int | None = None, scheduler: str | None = 
         Another live client runs this study.
     KeyboardInterrupt
         Ctrl-C / SIGTERM: study.nc and status.json are written first; run again to resume.
+    StudyOutputError
+        The study folder could not be created or written (a file in its path, read-only,
+        disk full): what this call created is removed unless a case has run there.
     """
+    created = _missing_folders(study.study_dir)
+    try:
+        return _run_study(study, workers, scheduler, progress, echo)
+    except StudyOutputError as exc:
+        raise StudyOutputError(f"{exc}; {_clean_up(study.study_dir, created)}") from None
+
+
+@contextlib.contextmanager
+def _writing(d: Path, what: str, netcdf: bool = False):
+    """A failed write of ``what`` in the study folder ``d`` as `StudyOutputError` (netCDF
+    reports a failed write as RuntimeError)."""
+    errors = (OSError, RuntimeError) if netcdf else OSError
+    try:
+        yield
+    except errors as exc:
+        raise StudyOutputError(f"cannot write {what} in {d} ({_why(exc)})") from None
+
+
+def _clean_up(d: Path, created: Sequence[Path]) -> str:
+    """After a failed write: remove the folders this study created (``created``, deepest
+    first) unless a case has started in the study folder; what was done, as a few words."""
+    if not created:
+        return f"{d} existed before and is kept"
+    with contextlib.suppress(OSError):
+        cases = [p.name for p in d.iterdir() if p.is_dir() and p.name not in (".running", "figures")]
+        if cases:
+            return f"{d} is kept with {len(cases)} case folder(s): run the same command again to resume"
+    import shutil
+
+    shutil.rmtree(d, ignore_errors=True)
+    for folder in created[1:]:
+        with contextlib.suppress(OSError):
+            folder.rmdir()  # only if empty
+    return "nothing was kept" if not d.exists() else f"{d} could not be removed"
+
+
+def _process_gone(held: Mapping) -> bool:
+    """Whether the process of a `CaseLock` content is known to be gone (dead on this host)."""
+    return held.get("host") == _host() and isinstance(held.get("pid"), int) and not _pid_alive(held["pid"])
+
+
+def _running_cases(d: Path) -> dict:
+    """``{case: lock}`` of the cases running now (their `CaseLock`; a lock of a process gone
+    on this host is stale, not running)."""
+    running = {}
+    folder = d / ".running"
+    for lock in sorted(folder.glob("*.lock")) if folder.is_dir() else []:
+        held = read_json_or_none(lock)
+        if isinstance(held, dict) and not _process_gone(held):
+            running[lock.name[: -len(".lock")]] = held
+    return running
+
+
+def _run_study(study: Study, workers: int | None, scheduler: str | None, progress: bool,
+               echo: Callable[[str], None]) -> StudyReport:
     t0 = _time.perf_counter()
-    _prepare_dir(study)
     d = study.study_dir
-    with StudyLock(d):
+    with _writing(d, "the study folder"):
+        _prepare_dir(study)
+    lock = StudyLock(d)
+    with _writing(d, "study.lock"):
+        lock.__enter__()
+    try:
         outcomes: dict[str, CaseOutcome] = {}
         for case in study.cases:
             summary = read_complete_summary(d / case.name)
@@ -382,14 +530,37 @@ def run_study(study: Study, workers: int | None = None, scheduler: str | None = 
         mode = "serial" if (scheduler is None and workers == 1) else (
             f"scheduler {scheduler}" if scheduler else f"LocalCluster, {workers or os.cpu_count()} workers")
         status = {"executor": mode, "started": _time.time(), "cases": {}}
+        running: dict = {}  # {case: lock} as last written to status.json
+
+        def save() -> None:
+            ds = study_dataset(study, outcomes)
+            with _writing(d, "study.nc", netcdf=True):
+                write_dataset_atomic(ds, d / "study.nc")
+            with _writing(d, "status.json"):
+                _write_status(study, outcomes, status, running)
 
         def record(o: CaseOutcome) -> None:
             outcomes[o.case] = o
-            write_dataset_atomic(study_dataset(study, outcomes), d / "study.nc")
-            _write_status(study, outcomes, status)
+            running.pop(o.case, None)
+            save()
 
-        write_dataset_atomic(study_dataset(study, outcomes), d / "study.nc")
-        _write_status(study, outcomes, status)
+        def refresh_running(now: dict | None = None) -> None:
+            """status.json again when the running cases changed (`CaseLock` files, or ``now``);
+            a case whose lock is gone stays running until its outcome is recorded, unless its
+            process is gone (a dead worker: Dask runs it again)."""
+            if now is None:
+                now = _running_cases(d)
+                for case, held in running.items():
+                    if case not in now and not _process_gone(held):
+                        now[case] = held  # finished, its outcome on the way
+            now = {k: v for k, v in now.items() if k not in outcomes}
+            if {k: v.get("started") for k, v in now.items()} != {k: v.get("started") for k, v in running.items()}:
+                running.clear()
+                running.update(now)
+                with _writing(d, "status.json"):
+                    _write_status(study, outcomes, status, running)
+
+        save()
         bar = None
         if progress:
             from tqdm import tqdm
@@ -400,46 +571,74 @@ def run_study(study: Study, workers: int | None = None, scheduler: str | None = 
             bar = tqdm(total=len(study.cases), initial=len(kept), unit="case", desc=f"study {study.study_id}",
                        file=sys.stderr, dynamic_ncols=True, mininterval=progress_mininterval(sys.stderr))
 
-        def tick(o: CaseOutcome | None = None, running: int | None = None) -> None:
+        def tick(o: CaseOutcome | None = None, n_running: int | None = None) -> None:
+            if n_running is None:  # a Dask study: the cases' locks tell which run
+                refresh_running()
             if bar is None:
                 return
             if o is not None:
                 bar.update(1)
             n_failed = sum(1 for x in outcomes.values() if not x.complete)
-            r = _running_count(d) if running is None else running
+            r = _running_count(d) if n_running is None else n_running
             bar.set_postfix_str(f"running {r}, failed {n_failed}", refresh=False)
 
         tasks = [CaseTask(str(d), c.name, study.configs[c.name]) for c in pending]
+        finished = False
         try:
             if pending and mode == "serial":
                 for task in tasks:
-                    tick(running=1)
+                    refresh_running({task.case: {"host": _host(), "pid": os.getpid(), "worker": None,
+                                                 "started": _time.time()}})
+                    tick(n_running=1)
                     o = execute_case(task)
                     record(o)
-                    tick(o, running=0)
+                    tick(o, n_running=0)
                     if not o.complete and o.stop_reason.startswith("interrupted by SIG"):
                         raise KeyboardInterrupt(o.stop_reason)
             elif pending:
                 _run_dask(study, tasks, workers or os.cpu_count() or 1, scheduler, record, tick, echo)
+            finished = True
         finally:
             if bar is not None:
                 bar.close()
-            write_dataset_atomic(study_dataset(study, outcomes), d / "study.nc")
             status["wall_time_s"] = _time.perf_counter() - t0
-            _write_status(study, outcomes, status)
+            running.clear()
+            # after a failed write (disk full) the first error is the one to report
+            with contextlib.nullcontext() if finished else contextlib.suppress(StudyOutputError):
+                save()
+    finally:
+        lock.__exit__(None, None, None)
     return StudyReport(study, outcomes, mode, _time.perf_counter() - t0, kept)
 
 
-def _write_status(study: Study, outcomes: Mapping[str, CaseOutcome], status: dict) -> None:
+def _running_entry(held: Mapping) -> dict:
+    """status.json's entry of a running case from its `CaseLock` content: the worker (its
+    Dask address, else host:pid), host, pid and start time (s since 1970, and UTC)."""
+    started = held.get("started")
+    worker = held.get("worker") or f"{held.get('host')}:{held.get('pid')}"
+    entry = {"status": "running", "worker": worker, "host": held.get("host"), "pid": held.get("pid"),
+             "started": started}
+    if isinstance(started, (int, float)):
+        entry["started_utc"] = _time.strftime("%Y-%m-%dT%H:%M:%SZ", _time.gmtime(started))
+    return entry
+
+
+def _write_status(study: Study, outcomes: Mapping[str, CaseOutcome], status: dict,
+                  running: Mapping[str, Mapping] | None = None) -> None:
+    """status.json: every case pending, running (`_running_entry`), complete, failed or skipped."""
     from salacia.results import write_json_atomic
 
+    running = running or {}
     cases = {}
     for c in study.cases:
         o = outcomes.get(c.name)
-        cases[c.name] = ({"status": "pending"} if o is None else {
+        if o is None:
+            cases[c.name] = _running_entry(running[c.name]) if c.name in running else {"status": "pending"}
+            continue
+        cases[c.name] = {
             "status": "complete" if o.complete else "failed", "stop_reason": o.stop_reason,
             "kept": o.kept, "attempt": o.attempt, "worker": o.worker, "wall_time_s": o.wall_time_s,
-            "run_wall_time_s": o.summary.get("wall_time_s"), "simulated_per_wall": o.summary.get("simulated_per_wall")})
+            "run_wall_time_s": o.summary.get("wall_time_s"), "simulated_per_wall": o.summary.get("simulated_per_wall")}
     for c, why in study.skipped:
         cases[c.name] = {"status": "skipped", "stop_reason": why}
     status["cases"] = cases
@@ -468,8 +667,13 @@ def _run_dask(study: Study, tasks: Sequence[CaseTask], n_workers: int, scheduler
         client = Client(cluster)
         echo(f"study {study.study_id}: {len(tasks)} case(s) on a LocalCluster of {n_workers} "
              "single-threaded worker process(es)")
-    link = client.dashboard_link if _bokeh_available() or scheduler else None
-    echo(f"Dask dashboard: {link}" if link else "Dask dashboard: not served (pip install 'bokeh>=3.1' to get it)")
+    if scheduler:
+        link = _served_dashboard(client)
+        if link:  # a scheduler without a dashboard (dask scheduler --no-dashboard): no line
+            echo(f"Dask dashboard: {link}")
+    else:
+        link = client.dashboard_link if _bokeh_available() else None
+        echo(f"Dask dashboard: {link}" if link else "Dask dashboard: not served (pip install 'bokeh>=3.1' to get it)")
     if in_main_thread():
         def on_term(signum, frame):
             raise KeyboardInterrupt(f"interrupted by {signal.Signals(signum).name}")

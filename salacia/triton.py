@@ -8,7 +8,7 @@ drivers:
   fluxes), restarted at every controller sample instant with the controller's output
   held (zero-order hold, the voltage rotating at ``omega_u`` for an ideal sine).  The
   leg is the full FE model (all of its free-leg modes, an exact change of basis).
-* ``fast`` — multi-rate (design §11): the machine fluxes advance exactly over each
+* ``fast`` — multi-rate (docs/theory/integration.md): the machine fluxes advance exactly over each
   controller sample (`salacia.machine.flux_zoh_step`, the linear electrical equations
   at the held voltage) with the rotor speed extrapolated over a short mechanical window
   (≤ 2 ms, `FAST_WINDOW`); the mechanics then advance over the window with a compiled, adaptive
@@ -24,6 +24,7 @@ accepted step, never inside the right-hand side.  Units SI throughout.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import time
@@ -39,6 +40,7 @@ from salacia import control, control_kernels, dclink, drive_energy, jacking, leg
 from salacia.config import Config
 from salacia.control_kernels import filtered_attitude, levelling_correction
 from salacia.extremes import leg_monitor, new_extremes, track_dc_link, track_machines, track_step
+from salacia.interrupts import Interrupted
 from salacia.plant import (LegBasis, Plant, RunOptions, StateLayout, build_plant, full_rhs, initial_history,
                            initial_state, leg_basis, leg_interface_at, leg_interface_forces, mechanics_rhs,
                            observed_leg_state, spudcan_positions, spudcan_reaction, state_layout,
@@ -47,7 +49,7 @@ from salacia.plant import (LegBasis, Plant, RunOptions, StateLayout, build_plant
 log = logging.getLogger(__name__)
 
 __all__ = ["Simulation", "SimulationError", "DriveTrip", "StopRequested", "derived_outputs", "advance_mechanics",
-           "electrical_sample", "FAST_WINDOW"]
+           "electrical_sample", "FAST_WINDOW", "STOP_POLL_SPAN"]
 
 #: longest mechanical window of the fast path [s]: the electrical sub-steps extrapolate the
 #: rotor speed linearly over it, so the coupling error grows with its square.  Measured
@@ -58,6 +60,13 @@ __all__ = ["Simulation", "SimulationError", "DriveTrip", "StopRequested", "deriv
 #: truncation's (8.8e-4 of their range for every window), and takes 25 % fewer mechanical
 #: steps than 1 ms (the steps, ≈ 0.6–0.8 ms, no longer split every 1 ms window in two).
 FAST_WINDOW = 2.0e-3
+
+#: longest simulated span [s] of one driver call of `Simulation.run` (a compiled
+#: `_run_windows`, or the RK45 steps): the run polls ``should_stop`` between calls, so a
+#: signal stops it within this span whatever the output rate (≈ 0.15 s wall for the default
+#: model, integrated at ≈ 0.4 simulated s per wall s).  The default output interval (20 Hz),
+#: so that a default run makes the same calls as without the cap; 25 windows of `FAST_WINDOW`.
+STOP_POLL_SPAN = 0.05
 
 # compiled copies of the sub-models' plain-array kernels (they stay callable from Python)
 _flux_zoh_nb = nb.njit(cache=True)(machine.flux_zoh_step)
@@ -128,7 +137,7 @@ def _tau_interp(t, t0, dt_s, tau_samples):
     return (1.0 - w) * tau_samples[k] + w * tau_samples[k + 1]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def advance_mechanics(y, t0, t1, tau_samples, dt_s, history, h, rtol, atol, h_min, P, monitors, ext, trip_args,
                       trip, f0):
     """Compiled adaptive Dormand–Prince 5(4) of the mechanics from t0 to t1.
@@ -381,7 +390,7 @@ PROF_ELECTRICS, PROF_MECHANICS, PROF_STEPS, PROF_REJECTED, PROF_WINDOWS = range(
 N_PROF = 5
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _run_windows(y, k0, n_samples, n_win, T_s, history, h, rtol, atol, h_min, P, ctl, dc, dc_args, switch_count,
                  books, held, u_held, om_u_held, omega_e_held, n_sw_held, monitors, ext, trip_args, trip, prof):
     """The fast path over ``n_samples`` controller samples from sample ``k0`` (compiled; module
@@ -881,11 +890,25 @@ class Simulation:
                        f64(y1[b["flux_r_ab"]].reshape(-1, 2)), f64(command.u0_s_ab), f64(command.omega_u),
                        f64(y0[b["rotor_speed"]]), f64(y1[b["rotor_speed"]]), self.T_s, self.P, self.extremes, t1)
 
-    def run(self, t_end: float, on_output, should_stop=lambda: None, progress=None):
-        """Integrate from 0 to ``t_end``; ``on_output(t, outputs)`` at the output rate."""
+    def run(self, t_end: float, on_output, should_stop=lambda: None, progress=None,
+            interruptible=contextlib.nullcontext):
+        """Integrate from 0 to ``t_end`` [s]; ``on_output(t, outputs)`` at the output rate.
+
+        ``should_stop()`` is polled before every driver call, at most `STOP_POLL_SPAN` of
+        simulated time apart: a true value (the reason) raises `StopRequested`, after one
+        last ``on_output`` at the stop instant if that falls between output samples (so
+        that the outputs end where the run did).  ``progress(t)`` after every call.
+        ``interruptible()``: a context in which a signal raises `Interrupted` at once
+        (`salacia.interrupts.SignalGuard.raising_now`); the t = 0 sample and the first
+        driver call run in it, since on a cold numba cache they compile the kernels for
+        minutes without a poll (a signal then: `StopRequested` at t = 0).
+        """
         cfg = self.cfg
         self.reset()
         n_out = max(1, int(round(self.f_s / cfg.output.rate)))
+        n_win = max(1, int(round(FAST_WINDOW * self.f_s)))
+        # samples of one driver call at most: whole windows, at least one
+        n_poll = max(n_win, int(round(STOP_POLL_SPAN * self.f_s)) // n_win * n_win)
         windows = cfg.output.full_rate_windows
         n_samples = int(round(t_end * self.f_s))
         y = self.y0.copy()
@@ -909,14 +932,18 @@ class Simulation:
         self.trip_args = protection.trip_args(limits, o.rotor_speed, o.pinion_angle, n_m)
         self.trip_record = protection.new_trip_record()
 
-        def emit(kk, yy, cmd):
-            nonlocal switch_count, last_out
+        def sample(kk, yy, cmd):
             t = kk * self.T_s
             interval = (kk - last_out) * self.T_s if last_out >= 0 else n_out * self.T_s
             out = derived_outputs(self.ctx, self.P, t, yy, history, cmd, switch_count, interval)
             out["_energy"] = energy.copy()
             out["dc_link_voltage"] = float(self.dc[0])
             out["_state"] = yy.copy()
+            return t, out
+
+        def emit(kk, yy, cmd, sampled=None):
+            nonlocal switch_count, last_out
+            t, out = sampled or sample(kk, yy, cmd)
             on_output(t, out)
             switch_count = np.zeros(n_m)
             last_out = kk
@@ -925,47 +952,63 @@ class Simulation:
             if trip is not None:
                 raise DriveTrip(trip)
 
-        if command is None and self.controller is not None:
-            command = self._sample_command(0.0, y)
-        self.extremes = new_extremes(self.layout.n_legs, max(self.layout.n_p))
-        self._track(0.0, y, history)
-        emit(0, y, command)
+        try:
+            with interruptible():  # the first calls compile their kernels on a cold numba cache
+                if command is None and self.controller is not None:
+                    command = self._sample_command(0.0, y)
+                self.extremes = new_extremes(self.layout.n_legs, max(self.layout.n_p))
+                self._track(0.0, y, history)
+                first = sample(0, y, command)
+        except Interrupted:  # before the first output sample
+            raise StopRequested(should_stop() or "interrupted") from None
+        emit(0, y, command, first)
         while k < n_samples:
             reason = should_stop()
             if reason:
+                if k > last_out:  # between output samples: the state the run stopped at
+                    emit(k, y, command)
                 raise StopRequested(reason)
             t_k = k * self.T_s
             full_rate = bool(windows) and in_window(t_k)
-            # samples until the next output instant
+            # samples until the next output instant, of which this call does n_call
             n_next = (n_out - k % n_out) if not full_rate else 1
             n_next = min(n_next, n_samples - k)
-            if self.integrator == "rk45":
-                for j in range(n_next):
-                    tj = (k + j) * self.T_s
-                    if j > 0 or k > 0:
-                        command = self._sample_command(tj, y)
-                    y_before = y
-                    if command is not None:
-                        switch_count += np.asarray(command.n_switched, dtype=float)
-                    y, history, h, _ = self.step_rk45(tj, y, command, history, h)
-                    if command is not None:
-                        self._book_rk45(energy, y_before, y, command, tj + self.T_s)
-                        protection.trip_at_bus(tj + self.T_s, self.dc[0], self.trip_args, self.trip_record)
-                    if self.trip_record[protection.REC_KIND] >= 0:
-                        n_next = j + 1  # stop at the end of the tripping sample
-                        break
-                k += n_next
-            else:
-                y, history, h, command, done = self._fast_windows(k, n_next, y, history, h, command, switch_count,
-                                                                  energy)
-                k += done
+            n_call = min(n_next, n_poll)
+            try:
+                with interruptible() if k == 0 else contextlib.nullcontext():
+                    y, history, h, command, done = self._drive(k, n_call, y, history, h, command, switch_count,
+                                                               energy)
+            except Interrupted:  # a signal during the first call (its compile)
+                raise StopRequested(should_stop() or "interrupted") from None
+            k += done
             if not np.all(np.isfinite(y)):
                 raise SimulationError(self.diagnose(k * self.T_s, y))
-            emit(k, y, command)
+            if done == n_next or self.trip_record[protection.REC_KIND] >= 0:  # an output instant, or a trip
+                emit(k, y, command)
             self._maybe_observe(y)
             if progress is not None:
                 progress(k * self.T_s)
         return y
+
+    def _drive(self, k0, n, y, history, h, command, switch_count, energy):
+        """One driver call of `run`: n samples from sample k0 (fewer at a trip), by the RK45
+        reference or the fast path (`_fast_windows`); returns as `_fast_windows`."""
+        if self.integrator != "rk45":
+            return self._fast_windows(k0, n, y, history, h, command, switch_count, energy)
+        for j in range(n):
+            tj = (k0 + j) * self.T_s
+            if j > 0 or k0 > 0:
+                command = self._sample_command(tj, y)
+            y_before = y
+            if command is not None:
+                switch_count += np.asarray(command.n_switched, dtype=float)
+            y, history, h, _ = self.step_rk45(tj, y, command, history, h)
+            if command is not None:
+                self._book_rk45(energy, y_before, y, command, tj + self.T_s)
+                protection.trip_at_bus(tj + self.T_s, self.dc[0], self.trip_args, self.trip_record)
+            if self.trip_record[protection.REC_KIND] >= 0:
+                return y, history, h, command, j + 1  # stop at the end of the tripping sample
+        return y, history, h, command, n
 
     def _fast_windows(self, k0, n, y, history, h, command, switch_count, energy):
         """Fast path over n samples from sample k0 in windows of ``FAST_WINDOW`` (module

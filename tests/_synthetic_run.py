@@ -3,7 +3,7 @@
 Used by the visualiser and animator tests while (and after) the coupled solver exists:
 the file is written with `salacia.results.ResultsWriter`, i.e. the same netCDF-3 file
 layout, variable names, dims, units and ``attrs`` as a real run (docs/architecture.md,
-"Results"), plus ``summary.json`` (design §10 keys) and ``config.ini``.
+"Results"), plus ``summary.json`` (docs/user-guide/outputs.md keys) and ``config.ini``.
 
 The numbers are not a simulation: a regular-wave hull motion (sines at the wave
 period), a rigid leg hanging in the hull and lowered at the setpoint speed with a small
@@ -141,7 +141,7 @@ def write_synthetic_run(output_dir: str | Path, run_id: str, *, duration: float 
     seabed_force = np.stack([-0.2 * f_z * math.cos(psi), -0.2 * f_z * math.sin(psi), f_z], axis=1)
     seabed_moment = 0.05 * 2.0 * leg.spudcan_radius * f_z[:, None] * np.array([math.sin(psi), -math.cos(psi)])
 
-    weight = 7.1e6  # N, hanging leg + spudcan (design §6)
+    weight = 7.1e6  # N, hanging leg + spudcan (docs/theory/jack-house.md)
     f_mean = (weight - f_z) / n_machines
     level_phase = np.arange(n_levels)[None, :, None] * 0.4 + np.arange(n_chords)[:, None, None] * 2.0
     side_phase = np.array([0.0, 0.15])[None, None, :]

@@ -1,4 +1,4 @@
-"""Validation of the jacking drive control (design §9; issue 5 item 4).
+"""Validation of the jacking drive control (docs/theory/control.md; issue 5 item 4).
 
 References: the Takahashi–Noguchi switching table as published (Takahashi & Noguchi
 1986, Table I; Buja & Kazmierkowski 2004, Table 1), written out here independently of
@@ -340,7 +340,7 @@ def _group_setpoints(law, strategy, omega_m, tau_m0=0.0):
 @pytest.mark.parametrize("law", ["dtc", "vhz_closed"])
 @pytest.mark.parametrize("strategy, n_distinct", [("common_leg", 1), ("common_chord", 3), ("individual", 18)])
 def test_strategy_gives_one_setpoint_per_group(law, strategy, n_distinct):
-    # Reference: design §9 — one speed loop on the group-mean speed; machine
+    # Reference: docs/theory/control.md — one speed loop on the group-mean speed; machine
     # m = (chord·n_levels + level)·2 + side; the setpoint is the PI of (ω* − group mean),
     # computed here by an explicit loop over groups (tolerance: rounding, 1e-12 relative)
     rng = np.random.default_rng(5)
@@ -375,7 +375,7 @@ def test_group_index_layout():
 
 
 def test_single_inverter_vhz_gives_identical_voltages():
-    # Reference: one inverter in parallel on all machines (design §9): one voltage
+    # Reference: one inverter in parallel on all machines (docs/theory/control.md): one voltage
     rng = np.random.default_rng(2)
     ctl, cmd = _group_setpoints("vhz_closed", "single_inverter", 92.857 * (1 + 0.01 * rng.standard_normal(18)))
     assert cmd.shared_inverter
@@ -383,7 +383,7 @@ def test_single_inverter_vhz_gives_identical_voltages():
 
 
 def test_single_inverter_with_dtc_is_a_config_error():
-    # Reference: design §9 — single_inverter is V/Hz only
+    # Reference: docs/theory/control.md — single_inverter is V/Hz only
     with pytest.raises(ConfigError, match="single_inverter"):
         default_config().with_overrides({"control.strategy": "single_inverter", "control.law": "dtc"})
     with pytest.raises(ValueError, match="single_inverter"):

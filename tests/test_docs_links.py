@@ -1,23 +1,13 @@
-"""The repository stands alone: nothing points outside it (issue 27).
+"""The repository stands alone: nothing points outside it.
 
 A clone has no *shared* folder (the development workspace's, where the design notes and the
 thesis text lived): no text file may cite a path under it, nor a section of the design notes
 ("design" and a section sign), and no relative Markdown link may point at a file that does not exist.  The
 thesis is cited as a bibliographic reference (README.md, "Citing") instead.
 
-Which files are checked:
-
-- `CHECKED`: the README, the changelog, the documentation (its pages and its Sphinx
-  configuration and extension), tools, benchmarks, studies, examples and the seabed curves'
-  README.
-- `TO_ADD_ONCE_FIXED`: the package's sources, the top-level scripts, ``config.ini`` and the
-  tests still cite the design notes (``salacia/results.py`` a path into the shared folder). They
-  are being edited elsewhere; once their citations are replaced by the docs pages that now
-  hold that material (``docs/theory/...``), move these patterns into `CHECKED`.
-- `DESIGN_CITATIONS_ONCE_FIXED`: ``examples/*.ini`` are written by ``tools/make_examples.py``
-  from the schema's docstrings in ``salacia/config.py``, which still cite design sections; they
-  are checked for shared-folder paths now and for design citations once config.py is fixed
-  (then empty this tuple).
+`CHECKED` lists the text files checked: every tracked text file a reader or a tool opens
+(README, changelog, docs and their Sphinx extension, the package, scripts, tests, tools,
+benchmarks, studies, examples, config.ini, the seabed curves' README, CI and pyproject).
 """
 
 from __future__ import annotations
@@ -47,10 +37,6 @@ CHECKED = (
     "seabed_curves/README.md",
     ".ci/run",
     "pyproject.toml",
-)
-
-#: to move into CHECKED once their design-note citations are replaced
-TO_ADD_ONCE_FIXED = (
     "config.ini",
     "solver.py",
     "study.py",
@@ -60,9 +46,6 @@ TO_ADD_ONCE_FIXED = (
     "salacia/*.py",
     "tests/*.py",
 )
-
-#: checked for shared-folder paths now, for design-note citations once salacia/config.py is fixed
-DESIGN_CITATIONS_ONCE_FIXED = ("examples/*.ini",)
 
 #: a path under the development workspace's shared folder (written so that this file holds no
 #: such path itself)
@@ -123,8 +106,7 @@ def test_no_path_under_shared():
 
 
 def test_no_citation_of_the_design_notes():
-    pending = set(_matching(DESIGN_CITATIONS_ONCE_FIXED))
-    hits = _hits([p for p in _matching(CHECKED) if p not in pending], DESIGN_CITATION)
+    hits = _hits(_matching(CHECKED), DESIGN_CITATION)
     assert not hits, ("citations of design notes the repository does not contain; cite the docs page "
                       "instead (docs/theory/...):\n" + "\n".join(hits))
 

@@ -1,4 +1,4 @@
-"""Hull statics and hydrodynamics (salacia.hull; issue 3, design §4, thesis 3.5.3, 5.2.2).
+"""Hull statics and hydrodynamics (salacia.hull; issue 3, docs/theory/hull.md, thesis 3.5.3, 5.2.2).
 
 References: closed-form box hydrostatics (eqs. 5.1-5.3, metacentric formulas), BEM
 consistency relations (reciprocity, positive damping, Haskind), the barge's two
@@ -25,7 +25,7 @@ from salacia.sea import SeaState
 RHO, G = 1025.0, 9.81
 L_HULL, B_HULL, H_HULL = 60.0, 20.0, 8.0   # thesis Table 5.2 (config defaults)
 DEPTH = 40.0
-M_LEG = 1.0e6    # kg: draught (5e6 + 1e6)/(rho l b) = 4.878 m, the design §4 reference case
+M_LEG = 1.0e6    # kg: draught (5e6 + 1e6)/(rho l b) = 4.878 m, the docs/theory/hull.md reference case
 HEADINGS_DEG = np.arange(0.0, 90.1, 15.0)   # quarter circle incl. both ends (Haskind), holds 30°
 COUPLED_PAIRS = {(0, 4), (4, 0), (1, 3), (3, 1)}   # surge-pitch, sway-roll: all the two planes allow
 
@@ -442,7 +442,7 @@ def test_frequency_sweep_matches_single_frequency_solves(tmp_path):
 def test_sweep_past_the_irregular_frequency_gets_a_lid(tmp_path):
     import json
 
-    omegas = np.array([0.6, 2.0])    # first irregular frequency of the box ~1.56 rad/s (design §4)
+    omegas = np.array([0.6, 2.0])    # first irregular frequency of the box ~1.56 rad/s (docs/theory/hull.md)
     sweep = hull.box_frequency_sweep(L_HULL, B_HULL, 4.878, DEPTH, omegas, 30.0, RHO, G, panel_size=4.0,
                                      height=H_HULL, cache_dir=tmp_path)
     lid_z = json.loads(sweep.attrs["salacia_inputs"])["lid_z"]

@@ -1,7 +1,7 @@
-"""Validation of the leg-and-hull interface (salacia.jacking, design §6, issue 4 items 1-4, 7).
+"""Validation of the leg-and-hull interface (salacia.jacking, docs/theory/jack-house.md, issue 4 items 1-4, 7).
 
 References: static equilibrium of the hanging leg (weight, symmetry, Newton's third law
-with lever arms), the closed-form gap law, the rigid-leg moment share of design §6 as
+with lever arms), the closed-form gap law, the rigid-leg moment share of docs/theory/jack-house.md as
 the limit of a stiff FE leg, the virtual-work identity of a conservative interface, and
 closed-form drivetrain stiffnesses.  The default leg of config.ini is built once.
 """
@@ -150,7 +150,7 @@ def test_hanging_drivetrain_balance_and_torque_sign(s, hs):
 
 
 def test_drivetrain_linearisation_is_restoring(s, hs):
-    """Closed-form pinion/rotor stiffnesses (signs of design §6 as implemented)."""
+    """Closed-form pinion/rotor stiffnesses (signs of docs/theory/jack-house.md as implemented)."""
     jp, eps = s.jp, 1e-7
     th_r = hs.theta_rotor
 
@@ -324,7 +324,7 @@ def test_angle_dependent_mesh_stiffness(s, cfg):
     jp = replace(s.jp, eps_mesh=0.3)
     theta = np.array([0.0, 0.1, 0.45, 1.0, 2.0])
     F = np.array([_heave_probe(s, 5e-3, 0.0, theta=t, jp=jp)[0][0] for t in theta])
-    # k_m(θ) = k̄ (1 + ε cos(z θ_p)), z = 7 teeth (design §6)
+    # k_m(θ) = k̄ (1 + ε cos(z θ_p)), z = 7 teeth (docs/theory/jack-house.md)
     expected = jp.k_mesh * (1 + 0.3 * np.cos(jp.n_teeth * theta)) * (5e-3 - jp.backlash / 2)
     assert np.allclose(F, expected, rtol=1e-9)                   # δ rebuilt from ~1 m terms
     # the hanging state still shares the weight equally with the varying stiffness
@@ -392,7 +392,7 @@ def test_interface_stiffness_matrix_is_kernel_tangent(s, hs):
         f0 = s.forces(q0 - dq.reshape(-1, 6), hs.theta_pinion, args=args)[0].ravel()
         J[:, i] = -(f1 - f0) / 2e-7
     assert np.allclose(J, K_int, rtol=0, atol=1e-6 * np.max(K_int))
-    # with the real gearbox: mesh and gearbox in series per pinion (design §6)
+    # with the real gearbox: mesh and gearbox in series per pinion (docs/theory/jack-house.md)
     assert s.jp.k_pinion == pytest.approx(1 / (1 / s.jp.k_mesh + s.jp.r_pinion**2 / s.jp.k_gear), rel=1e-15)
 
 
@@ -432,7 +432,7 @@ def test_kernels_compile_with_numba_and_match_python(s, hs):
 
 
 def test_moment_share_rigid_leg_recovers_design_beta(cfg, s):
-    """rigid_leg basis: the FE leg made 1e3× stiffer gives design §6's β = 0.6.
+    """rigid_leg basis: the FE leg made 1e3× stiffer gives docs/theory/jack-house.md's β = 0.6.
 
     The estimate β = K_θ,jack/(K_θ,jack + K_θ,guide) assumes a rigid leg; the FE
     response converges to it as 1/E (measured: β − 0.6 = 4.0e-3 at E×100, 4.0e-4 at E×1000).

@@ -1,4 +1,4 @@
-"""Validation of the finite-element leg (thesis 2.3-2.7, 5.2.3, App. A; design §5; issue 2).
+"""Validation of the finite-element leg (thesis 2.3-2.7, 5.2.3, App. A; docs/theory/leg.md; issue 2).
 
 References, each independent of `salacia.leg`:
 - element algebra: symmetry, the six rigid-body fields of a free body (built here), the

@@ -1,4 +1,4 @@
-"""Validation of the sea models (thesis 3.5.2.2, eqs. 3.9-3.11; design §3; issue 11).
+"""Validation of the sea models (thesis 3.5.2.2, eqs. 3.9-3.11; docs/theory/sea.md; issue 11).
 
 References are closed forms (deep- and shallow-water limits of the dispersion
 relation) and the boundary-value problem the potential must satisfy, checked by
@@ -642,6 +642,7 @@ def _problems(overrides):
 
 
 NEEDS_CUMMINS = "an irregular sea needs [hull] hydrodynamics = cummins"
+CUMMINS = {"hull.hydrodynamics": "cummins"}  # an irregular sea's hull (the default is the thesis' one)
 
 
 def test_irregular_sea_needs_the_cummins_hull():
@@ -719,8 +720,8 @@ def test_missing_or_empty_band_spectrum_file_is_a_config_error(tmp_path):
     exc, found = _problems({"sea.model": "spectrum", "sea.spectrumFile": str(path)})
     assert ("sea", "spectrumFile") in found and "no energy" in str(exc)
     good = _write_spectrum(tmp_path, "# a comment\nomega [rad/s], S [m^2 s/rad]\n\n0.5, 0.0\n0.8, 1.0\n1.5, 0.0\n", "ok.csv")
-    cfg = default_config().with_overrides({"sea.model": "spectrum", "sea.spectrumFile": str(good)})
-    assert cfg.sea.spectrum_file == str(good)  # a valid file loads on the (default) Cummins hull
+    cfg = default_config().with_overrides({**CUMMINS, "sea.model": "spectrum", "sea.spectrumFile": str(good)})
+    assert cfg.sea.spectrum_file == str(good)  # a valid file loads on the Cummins hull
     exc, found = _problems({"sea.model": "spectrum", "sea.spectrumFile": str(good), "hull.hydrodynamics": "frequency"})
     assert found == {("sea", "model")}  # on the frequency-domain hull: only the coupling refusal
 
@@ -728,16 +729,16 @@ def test_missing_or_empty_band_spectrum_file_is_a_config_error(tmp_path):
 def test_load_time_warnings_repeat_period_and_band():
     # 2 pi n/(w_max - w_min) = 22 s < duration 300 s: warned (a warning, the config loads)
     with pytest.warns(SeaDiscretisationWarning, match="repeats after"):
-        default_config().with_overrides({"sea.model": "jonswap", "sea.nComponents": 10})
+        default_config().with_overrides({**CUMMINS, "sea.model": "jonswap", "sea.nComponents": 10})
     # 0.2-1.0 rad/s holds 62 % of m0 for Tp = 8 s: warned
     with pytest.warns(SeaDiscretisationWarning, match="of the spectrum's m0"):
-        default_config().with_overrides({"sea.model": "jonswap", "sea.omegaMax": 1.0})
+        default_config().with_overrides({**CUMMINS, "sea.model": "jonswap", "sea.omegaMax": 1.0})
     # ... also where the config is refused (here: the frequency-domain hull)
     with pytest.warns(SeaDiscretisationWarning, match="repeats after"):
         _problems({"sea.model": "jonswap", "sea.nComponents": 10, "hull.hydrodynamics": "frequency"})
     with warnings.catch_warnings():  # the defaults: 2 pi/dw = 449 s > 300 s, band holds > 99 %
         warnings.simplefilter("error")
-        default_config().with_overrides({"sea.model": "jonswap"})
+        default_config().with_overrides({**CUMMINS, "sea.model": "jonswap"})
 
 
 def test_sea_state_description_reports_the_configured_and_realised_sea():

@@ -1,4 +1,4 @@
-"""Validation of the spudcan-seabed contact law (design §7; thesis 3.2.4, 6.1.3, 7.3).
+"""Validation of the spudcan-seabed contact law (docs/theory/seabed.md; thesis 3.2.4, 6.1.3, 7.3).
 
 References: the elastic footing stiffness K_V, K_H, K_R (SNAME 5-5A §5.5) on the
 shipped curves (ISO 19905-1 A.9.3 / SNAME T&R 5-5A, tests/test_seabed_curves.py); the
@@ -207,7 +207,7 @@ def test_velocity_band_turns_sustained_load_into_creep():
 
 
 def test_memory_unloads_with_elastic_stiffness_and_reloads_to_virgin_curve():
-    # Reference: design §7 — below p_max, F = max(0, V(p_max) − K_V (p_max − p)) with
+    # Reference: docs/theory/seabed.md — below p_max, F = max(0, V(p_max) − K_V (p_max − p)) with
     # K_V = 2GB/(1−ν) (SNAME 5-5A eq. 5.5, B = 16 m); at p_max back on V(p)
     params = _params(law="memory")
     c = params.curves
@@ -297,7 +297,7 @@ def test_memory_horizontal_spring_slider_slips_and_unloads_elastically():
 
 
 def test_lateral_reaction_from_touchdown_point_versus_global_origin():
-    # Reference: design §7 — offsets from the base position at touchdown (default) or
+    # Reference: docs/theory/seabed.md — offsets from the base position at touchdown (default) or
     # from (0, 0) (thesis, `seabedOrigin = global`); elastic branch K_H u, K_R θ at
     # B = 16 m; the base moves by (−a θy, a θx) and the node moment adds (a F_y, −a F_x)
     g, nu, b, arm = 20.0e6, 0.3, 16.0, 1.25

@@ -1,4 +1,4 @@
-"""Validation of the seabed curve generator and its files (design §7; thesis 3.2.4).
+"""Validation of the seabed curve generator and its files (docs/theory/seabed.md; thesis 3.2.4).
 
 References: bearing-capacity formulas of SNAME T&R 5-5A §6.2 / ISO 19905-1 A.9.3 written
 out by hand here (not through the module's helpers) and the published N_q, N_γ table;

@@ -22,7 +22,7 @@ def _solver(*args, **kw):
 
 def test_short_run_writes_every_output(tmp_path):
     """A 1 s run: config as run, run.log, results.nc with the documented variables and
-    units at the output rate, summary.json with the design §10 keys, complete."""
+    units at the output rate, summary.json with the docs/user-guide/outputs.md keys, complete."""
     res = _solver("--duration", "1.0", "--run-id", "short", "--output-dir", str(tmp_path), "--no-progress",
                   *FAST_CASE, timeout=600)
     assert res.returncode == 0, res.stderr

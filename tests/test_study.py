@@ -253,7 +253,8 @@ def test_serial_and_dask_give_identical_study_nc(tmp_path):
 
 def test_failed_case_is_recorded_and_resume_reruns_only_incomplete_cases(tmp_path, capsys):
     path = write_study(tmp_path, "faults", "[cases]\nok = control.strategy=common_chord\n"
-                                           "diverges = simulation.minStep=1e-3\n")
+                                           "diverges = simulation.minStep=5e-6 | simulation.rtol=1e-12 | "
+                                           "simulation.atol=1e-15\n")
     out = tmp_path / "out"
     assert study_cli.main([str(path), "--workers", "1", "--output-dir", str(out), "--no-progress"]) == 1
     sd = out / st.load_study(path).study_id

@@ -199,8 +199,11 @@ def test_diverging_run_stops_with_a_diagnosis(model, tmp_path):
     file readable and marks summary.json incomplete."""
     import json
 
-    cfg = _cfg(simulation__minStep=5e-4, simulation__duration=0.05, control__samplingFrequency=1000,
-               control__law="vhz_closed", output__rate=1000)
+    # minStep at the check's bound (1 % of the 1 ms controller period); tolerances that
+    # the drivetrain's 250-360 Hz modes cannot meet with steps that long
+    cfg = _cfg(simulation__minStep=1e-5, simulation__rtol=1e-12, simulation__atol=1e-15,
+               simulation__duration=0.05, control__samplingFrequency=1000, control__law="vhz_closed",
+               output__rate=1000)
     res = runner.run_simulation(cfg, run_id="diverge", output_dir=tmp_path, progress=False, model=model)
     assert not res.complete
     assert "step size collapsed" in res.stop_reason and "likely cause" in res.stop_reason
