@@ -219,7 +219,8 @@ def test_irregular_sea_needs_cummins_and_the_bem_grid():
     with pytest.raises(ConfigError, match=r"peakPeriod"):
         default_config().with_overrides({**base, "hull.hydrodynamics": "cummins", "sea.peakPeriod": 40.0})
     default_config().with_overrides({**base, "hull.hydrodynamics": "cummins"})  # valid
-    assert default_config().with_overrides(base).hull.hydrodynamics == "cummins"  # the default
+    with pytest.raises(ConfigError, match=r"\[sea\] model.*cummins"):  # the default hull is the thesis' one
+        default_config().with_overrides(base)
 
 
 def test_irregular_excitation_table_interpolates_the_bem(model):

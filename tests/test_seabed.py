@@ -38,11 +38,11 @@ def _update(params, history, z_tip, x=0.0, y=0.0, rx=0.0, ry=0.0):
 
 
 def test_params_from_default_config():
-    # Reference: config.ini defaults (yield_surface, touchdown, 5 mm/s band, G 20 MPa, ν 0.3) and
+    # Reference: config.ini defaults (virgin, touchdown, 5 mm/s band, G 20 MPa, ν 0.3) and
     # K_V = 2GB/(1−ν) with B = 16 m once the base is in contact (SNAME 5-5A eq. 5.5)
     cfg = load_config(ROOT / "config.ini")
     params = sb.SeabedParams.from_config(cfg)
-    assert (params.law, params.origin) == (sb.LAW_YIELD_SURFACE, sb.ORIGIN_TOUCHDOWN)
+    assert (params.law, params.origin) == (sb.LAW_VIRGIN, sb.ORIGIN_TOUCHDOWN)
     assert params.v_band == 0.005 and params.arm == 1.25
     assert params.z_tip_reference == cfg.leg.spudcan_clearance
     assert params.k_v[-1] == pytest.approx(2.0 * 20.0e6 * 16.0 / 0.7, rel=1e-14)
