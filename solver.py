@@ -99,8 +99,10 @@ def _run(args) -> int:
 
     if args.modes_only:
         from salacia.geometrybuilder import build_model
+        from salacia.progress import console_progress
         try:
-            model = build_model(cfg)
+            with console_progress(not args.no_progress):
+                model = build_model(cfg)
         except ConfigError as exc:
             return _error(ConfigError(exc.problems, _source(args, overrides), overridden_keys(overrides)))
         print(model.describe())

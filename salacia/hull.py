@@ -414,19 +414,24 @@ def _clear_capytaine_matrix_cache():
         convert.cache_clear()
 
 
-def _solve_frequencies(body, omegas, directions, water_depth, rho, g):
+def _solve_frequencies(body, omegas, directions, water_depth, rho, g, show_progress=False):
     """Capytaine's datasets, one per frequency of ``omegas`` [rad/s], solved in this process.
 
     One ``fill_dataset`` per frequency, each after reseeding the Prony RNG, so that a
     frequency's result does not depend on which other frequencies were solved with it or
     in which process (the finite-depth Green function fits draw random numbers); the
     matrices it leaves behind are dropped (`_clear_capytaine_matrix_cache`).
+    ``show_progress``: a bar of the frequencies solved, with its ETA, on this process's stderr.
     """
     import capytaine as cpt
 
+    from salacia import progress as feedback
+
     solver = cpt.BEMSolver()
     parts = []
-    for omega in np.asarray(omegas, dtype=float):
+    omegas = np.asarray(omegas, dtype=float)
+    bar = feedback.bar(omegas.size, "hull BEM", "frequency", show=show_progress) if omegas.size > 1 else None
+    for omega in omegas:
         _seed_capytaine_rng()
         test_matrix = xr.Dataset(coords={
             "omega": [omega],
@@ -438,6 +443,10 @@ def _solve_frequencies(body, omegas, directions, water_depth, rho, g):
         })
         parts.append(solver.fill_dataset(test_matrix, body, hydrostatics=False, progress_bar=False))
         _clear_capytaine_matrix_cache()
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
     return parts
 
 
@@ -530,7 +539,7 @@ def _stop_workers(pool):
     pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers):
+def _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers, show_progress=False):
     """`_solve_frequencies` over blocks of ``omegas`` in ``n_workers`` spawned processes,
     each replaced after one block (`BEM_FREQUENCIES_PER_WORKER`); the datasets in the order
     of ``omegas``, or None when no process could be started.
@@ -550,8 +559,9 @@ def _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers):
                                max_tasks_per_child=1)
     try:
         try:
-            futures = [pool.submit(_solve_frequencies, body, omegas[b], directions, water_depth, rho, g)
-                       for b in blocks]
+            # one worker shows its own bar (its stderr is ours); several would draw over each other
+            futures = [pool.submit(_solve_frequencies, body, omegas[b], directions, water_depth, rho, g,
+                                   show_progress and len(blocks) == 1) for b in blocks]
         except OSError as exc:  # no process could start (limits, memory): the caller solves here
             LOG.warning("BEM worker processes unavailable (%s: %s); solving in this process",
                         type(exc).__name__, exc)
@@ -579,7 +589,7 @@ def _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers):
     return parts
 
 
-def _solve_bem(body, omegas, directions, water_depth, rho, g, *, workers=None):
+def _solve_bem(body, omegas, directions, water_depth, rho, g, *, workers=None, show_progress=False):
     """Capytaine radiation + diffraction at ``omegas`` [rad/s] and ``directions`` [rad].
 
     A sweep is solved in this process, or with ``workers`` > 1 in worker processes
@@ -611,7 +621,7 @@ def _solve_bem(body, omegas, directions, water_depth, rho, g, *, workers=None):
     parts = None
     if n_workers:
         try:
-            parts = _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers)
+            parts = _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers, show_progress)
         except RuntimeError as exc:
             from concurrent.futures.process import BrokenProcessPool
 
@@ -620,7 +630,7 @@ def _solve_bem(body, omegas, directions, water_depth, rho, g, *, workers=None):
             LOG.warning("BEM worker process failed (%s); solving in this process", exc)
     if parts is None:
         n_workers = 0
-        parts = _solve_frequencies(body, omegas, directions, water_depth, rho, g)
+        parts = _solve_frequencies(body, omegas, directions, water_depth, rho, g, show_progress)
     ds = parts[0] if len(parts) == 1 else xr.concat(parts, dim="omega", data_vars="different",
                                                      coords="different", compat="equals")
     LOG.info("Capytaine BEM: %d panels, %d frequencies, %d headings in %.1f s (%s)",
@@ -832,7 +842,14 @@ def box_hydrodynamics(length, width, draught, water_depth, omega, heading_deg, r
     if ds is None:
         body = _box_body(length, width, draught, panel, cog_z, lid_z)
         t0 = time.perf_counter()
-        cds = _solve_bem(body, omegas, directions, water_depth, rho, g, workers=workers)
+        from salacia import progress as feedback
+
+        n_w = len(omegas)
+        feedback.note(f"hull BEM: {n_w} frequenc{'y' if n_w == 1 else 'ies'} on {body.mesh.nb_faces} panels at "
+                      f"draught {draught:.2f} m, the first run of this hull"
+                      + (f"; cached in {cache_dir} for the next runs" if cache_dir is not None else " (no cache folder)"))
+        cds = _solve_bem(body, omegas, directions, water_depth, rho, g, workers=workers,
+                         show_progress=feedback.enabled())
         k_h = body.compute_hydrostatic_stiffness(rho=rho, g=g)
         ds = _clean_dataset(cds, k_h, inputs, key, time.perf_counter() - t0)
         # Capytaine logs and skips problems it cannot solve (e.g. Delhommeau's finite-depth
@@ -888,6 +905,11 @@ def box_added_mass_infinity(length, width, draught, water_depth, rho=1025.0, g=9
         LOG.warning("A_inf cache file %s rejected; recomputing", path)
     body = _box_body(length, width, draught, panel, cog_z)
     t0 = time.perf_counter()
+    from salacia import progress as feedback
+
+    feedback.note(f"hull BEM: infinite-frequency added mass on {body.mesh.nb_faces} panels at draught "
+                  f"{draught:.2f} m, the first run of this hull"
+                  + (f"; cached in {cache_dir}" if cache_dir is not None else ""))
     problems = [cpt.RadiationProblem(body=body, omega=np.inf, radiating_dof=dof, water_depth=water_depth,
                                      rho=rho, g=g) for dof in body.dofs]
     cpt_log = logging.getLogger("capytaine")

@@ -36,7 +36,7 @@ __all__ = ["STATE_BLOCKS", "StateLayout", "state_layout", "StateOffsets", "LegBa
            "LegArrays", "MachineArrays", "RunOptions", "build_plant", "modal_damping", "static_model_inputs",
            "mechanics_rhs", "full_rhs", "updated_histories", "initial_history", "observed_leg_state",
            "leg_interface_forces", "leg_interface_at", "spudcan_reaction", "spudcan_positions",
-           "initial_state", "mechanical_energy"]
+           "initial_state", "mechanical_energy", "leg_hydro_loads"]
 
 # compiled copies of the sub-models' plain-array kernels (they stay callable from Python)
 _interface_nb = nb.njit(cache=True)(jacking.interface_forces)
@@ -579,15 +579,17 @@ def _ramp_factor(t, ramp_time):
 
 
 @nb.njit(cache=True)
-def _leg_hydro_forces(t, x, xd, q, v, f_obs, lg):
-    """Hydrodynamic loads of `leg_hydro` on one leg: returns the members' generalised force
-    (n_x,) (`leg_hydro.morison_forces_loop` through ``T_hyd``), adds the spudcan's drag,
-    wave inertia and gap-dependent-mass forces to ``f_obs`` and returns the spudcan's
-    added-mass change Δm (5,) on (surge, sway, heave, roll, pitch) for the mass update."""
+def _leg_hydro_parts(t, x, xd, q, v, lg):
+    """The hydrodynamic loads of `leg_hydro` on one leg, in physical form: the members'
+    nodal forces flat (3 n_h,) [N] (`leg_hydro.morison_forces_loop`, node-major on the load
+    nodes), the spudcan's gap-dependent-mass forces (5,) on (surge, sway, heave, roll,
+    pitch) [N, N m] (`leg_hydro.spudcan_gap_forces`), its drag and wave inertia force (3,)
+    [N] (`leg_hydro.spudcan_fluid_forces`), its added mass (5,) [kg, kg m²] and the change
+    Δm (5,) from the reference mass in the leg's mass matrix."""
     h = lg.hydro
     r = _ramp_factor(t, h.ramp)
     n_h = h.ref.shape[0]
-    gen = np.zeros(x.shape[0])
+    F = np.zeros(3 * n_h)
     if n_h > 0:
         n_c = h.cols.shape[0]
         X = np.empty((n_c, 2))
@@ -599,11 +601,12 @@ def _leg_hydro_forces(t, x, xd, q, v, f_obs, lg):
                                           h.wave_phase, h.rho, h.end_a, h.end_b, h.axis, h.length, h.diameter,
                                           h.cd, h.cm, h.s_gauss, h.w_gauss, h.z_top, h.current_speed,
                                           h.current_direction, h.current_exponent, h.current_power)
-        gen[h.cols] = F @ h.T_hyd  # = T_hydᵀ F on the coordinates below the cutoff
+    f_gap = np.zeros(5)
+    f_sp = np.zeros(3)
+    m5 = h.mass_ref5.copy()
     dmass = np.zeros(5)
     if h.spud_on:
         s = lg.spud6
-        m5 = h.mass_ref5.copy()
         if h.spud_seabed:
             m3, dm3 = leg_hydro.spudcan_added_mass_kernel(lg.z_tip_ref + q[s + 2], h.spud_radius, h.spud_height,
                                                           h.table_x, h.table_c, h.table_tail, h.mass_far3, h.x_min)
@@ -611,16 +614,43 @@ def _leg_hydro_forces(t, x, xd, q, v, f_obs, lg):
             dm5 = np.array([dm3[1], dm3[1], dm3[0], dm3[2], dm3[2]])
             dmass = m5 - h.mass_ref5
             f_gap = leg_hydro.spudcan_gap_forces(v[s:s + 5].copy(), dm5)
-            for k in range(5):
-                f_obs[lg.spud_obs[k]] += f_gap[k]
         f_sp = leg_hydro.spudcan_fluid_forces(h.spud_ref + q[s:s + 3], v[s:s + 3].copy(), t, r, h.wave_a,
                                               h.wave_omega, h.wave_k, h.depth, h.wave_psi, h.wave_phase, h.rho,
                                               h.spud_radius, h.spud_height, m5[:3].copy(), h.cd_heave,
                                               h.cd_lateral, h.current_speed, h.current_direction,
                                               h.current_exponent, h.current_power)
+    return F, f_gap, f_sp, m5, dmass
+
+
+@nb.njit(cache=True)
+def _leg_hydro_forces(t, x, xd, q, v, f_obs, lg):
+    """Hydrodynamic loads of `leg_hydro` on one leg (`_leg_hydro_parts`): returns the
+    members' generalised force (n_x,) (through ``T_hyd``), adds the spudcan's drag, wave
+    inertia and gap-dependent-mass forces to ``f_obs`` and returns the spudcan's added-mass
+    change Δm (5,) on (surge, sway, heave, roll, pitch) for the mass update."""
+    h = lg.hydro
+    F, f_gap, f_sp, _, dmass = _leg_hydro_parts(t, x, xd, q, v, lg)
+    gen = np.zeros(x.shape[0])
+    if h.ref.shape[0] > 0:
+        gen[h.cols] = F @ h.T_hyd  # = T_hydᵀ F on the coordinates below the cutoff
+    if h.spud_on:
+        if h.spud_seabed:
+            for k in range(5):
+                f_obs[lg.spud_obs[k]] += f_gap[k]
         for k in range(3):
             f_obs[lg.spud_obs[k]] += f_sp[k]
     return gen, dmass
+
+
+def leg_hydro_loads(t: float, x, xd, lg) -> dict:
+    """results.nc's hydrodynamic loads of one leg at time ``t`` [s] (``[leg] hydrodynamics =
+    morison``): the members' total Morison force (3,) [N], the spudcan's drag and wave
+    inertia force (3,) [N], its gap-dependent-mass force (3,) [N] and added mass (3,) [kg]
+    on surge, sway, heave."""
+    q, v = observed_leg_state(x, xd, lg)
+    F, f_gap, f_sp, m5, _ = _leg_hydro_parts(t, x, xd, q, v, lg)
+    return {"leg_morison_force": F.reshape(-1, 3).sum(axis=0), "spudcan_fluid_force": f_sp.copy(),
+            "spudcan_added_mass_force": f_gap[:3].copy(), "spudcan_added_mass": m5[:3].copy()}
 
 
 @nb.njit(cache=True)

@@ -46,7 +46,7 @@ import xarray as xr
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Series", "RUN_SERIES", "ResultsWriter", "OutputWriteError", "RunFolderError", "new_run_dir",
+__all__ = ["Series", "RUN_SERIES", "LEG_HYDRO_SERIES", "run_series", "ResultsWriter", "OutputWriteError", "RunFolderError", "new_run_dir",
            "check_run_dir", "write_json_atomic", "reserve_space", "release_space", "CF_CONVENTIONS",
            "TIME_UNITS", "open_results", "ResultsDamagedError", "hull_displacement"]
 
@@ -155,6 +155,24 @@ RUN_SERIES: dict[str, Series] = {
     "hull_height_at_leg": Series(("leg",), "m", "hull vertical displacement at the leg's axis (heave + roll y - "
                                                 "pitch x)"),
 }
+
+
+#: The series added with ``[leg] hydrodynamics = morison``: the hydrodynamic load on the
+#: detail leg (`salacia.plant.leg_hydro_loads`), global axes.
+LEG_HYDRO_SERIES: dict[str, Series] = {
+    "leg_morison_force": Series(("xyz",), "N", "total Morison force on the leg's members: relative-velocity drag "
+                                               "and wave inertia (DNV-RP-C205 6.7), summed over the members"),
+    "spudcan_fluid_force": Series(("xyz",), "N", "spudcan drag and wave inertia force"),
+    "spudcan_added_mass_force": Series(("xyz",), "N", "spudcan force of its gap-dependent added mass near the seabed "
+                                                      "(Lagrange's velocity terms of the changing mass)"),
+    "spudcan_added_mass": Series(("xyz",), "kg", "spudcan added mass in surge, sway and heave at the current gap"),
+}
+
+
+def run_series(leg_hydrodynamics: bool) -> dict[str, Series]:
+    """The time series of a run's results.nc: `RUN_SERIES`, plus `LEG_HYDRO_SERIES` when the
+    leg carries hydrodynamic loads."""
+    return RUN_SERIES | LEG_HYDRO_SERIES if leg_hydrodynamics else dict(RUN_SERIES)
 
 
 class ResultsDamagedError(ValueError):

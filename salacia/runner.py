@@ -30,13 +30,15 @@ from pathlib import Path
 import numpy as np
 
 from salacia import drive_energy, hull, jacking, leg, machine, metrics
+from salacia import progress as feedback
+from salacia import triton
 from salacia import protection
 from salacia.config import Config, check_run
 from salacia.extremes import WORK_GEAR_FRICTION, WORK_SHAFT_LOSS, summary_values
 from salacia.geometrybuilder import build_model
 from salacia.plant import RunOptions
 from salacia.interrupts import Interrupted, SignalGuard, exit_status
-from salacia.results import (RUN_SERIES, OutputWriteError, ResultsWriter, RunFolderError, check_run_dir,
+from salacia.results import (RUN_SERIES, OutputWriteError, run_series, ResultsWriter, RunFolderError, check_run_dir,
                              new_run_dir, release_space, reserve_space, write_json_atomic)
 from salacia.sea import sea_state_description
 from salacia.triton import DriveTrip, Simulation, SimulationError, StopRequested
@@ -411,6 +413,7 @@ def run_simulation(cfg: Config, run_id: str | None = None, output_dir=None, prog
     `RunResult` (``complete`` False, ``stop_reason``, ``outcome``).
     """
     t_wall0 = _time.perf_counter()
+    progress_on = bool(progress)
     check_run(cfg, controlled=not options.brake)
     parent = Path(output_dir or cfg.output.directory)
     check_run_path(parent, run_id)
@@ -428,7 +431,8 @@ def run_simulation(cfg: Config, run_id: str | None = None, output_dir=None, prog
     try:
         log.info("building the static model")
         if model is None:
-            model = build_model(cfg, bem_cache_dir=cfg.hull.bem_cache_dir)
+            with feedback.console_progress(progress_on):
+                model = build_model(cfg, bem_cache_dir=cfg.hull.bem_cache_dir)
         sim = Simulation(cfg, model, options)
         guard.raising = False  # from here a first signal stops the run within `triton.STOP_POLL_SPAN`
         try:
@@ -465,13 +469,15 @@ def run_simulation(cfg: Config, run_id: str | None = None, output_dir=None, prog
     try:
         log.info("run %s", run_id)
         log.info("%s", sim.model.describe())
-        writer = ResultsWriter(run_dir / "results.nc", _coords(sim), _static_data(sim), RUN_SERIES,
+        series = run_series(cfg.leg.hydrodynamics == "morison")
+        writer = ResultsWriter(run_dir / "results.nc", _coords(sim), _static_data(sim), series,
                                {"config": cfg.to_ini(), "run_id": run_id, "integrator": sim.integrator,
                                 "leg_basis": f"{sim.basis.kind} ({sim.basis.n_x} coordinates)"})
         stream = _OutputStream(writer, acc, sim, cfg.output.flush_interval, last)
         flush = stream.flush
         t_end = cfg.simulation.duration
-        bar, on_progress = _progress_bar(t_end, run_id) if progress else (None, None)
+        kernels_note(progress_on)
+        bar, on_progress = _progress_bar(t_end, run_id) if progress_on else (None, None)
         try:
             sim.run(t_end, stream.on_output, should_stop=lambda: guard.reason, progress=on_progress,
                     interruptible=guard.raising_now)
@@ -549,7 +555,7 @@ class _OutputStream:
         self.writer, self.acc, self.last = writer, acc, last
         self.flush_every = flush_every
         self.last_flush = 0.0
-        self.buf_t, self.buf = [], {k: [] for k in RUN_SERIES}
+        self.buf_t, self.buf = [], {k: [] for k in writer.series}
         self.chord_el = np.flatnonzero(sim.ctx.leg.geometry.element_type == 0)
         self.p_cr = sim.ctx.p_cr
 
@@ -563,8 +569,8 @@ class _OutputStream:
 
     def on_output(self, t, out) -> None:
         self.buf_t.append(t)
-        for k in RUN_SERIES:
-            self.buf[k].append(out[k])
+        for k, values in self.buf.items():
+            values.append(out[k])
         self.acc.add(t, out, self.p_cr, self.chord_el, out["rack_displacement"])
         self.last["t"], self.last["out"] = t, out
         if t - self.last_flush >= self.flush_every:
@@ -573,37 +579,48 @@ class _OutputStream:
 
 
 def _progress_bar(t_end: float, run_id: str):
-    """A tqdm bar over the simulated time and its callback, which also shows the speed."""
-    from tqdm import tqdm
+    """A tqdm bar over the simulated time and its callback, which also shows the speed.
 
-    bar = tqdm(total=t_end, unit="s", desc=f"run {run_id}", mininterval=progress_mininterval(),
-               bar_format="{l_bar}{bar}| {n:.2f}/{total:.1f} s simulated [{elapsed}<{remaining}{postfix}]")
+    The bar starts at the first callback, after the first compiled call: its clock and ETA
+    then leave out the kernels' compilation of a first run (`kernels_note`)."""
+    holder = []
     start = []
 
     def on_progress(t):
-        if not start:
+        if not holder:
+            holder.append(feedback.bar(t_end, f"run {run_id}", "s", show=True, bar_format=(
+                "{l_bar}{bar}| {n:.2f}/{total:.1f} s simulated [{elapsed}<{remaining}{postfix}]")))
             start.append((_time.perf_counter(), t))
+        bar = holder[0]
         bar.update(t - bar.n)
         dt_wall = _time.perf_counter() - start[0][0]
         if dt_wall > 0:
             bar.set_postfix_str(f"{(t - start[0][1]) / dt_wall:.2f} sim s/wall s", refresh=False)
 
-    return bar, on_progress
+    class _Bar:  # closes the bar if it was started
+        def close(self):
+            if holder:
+                holder[0].close()
+
+    return _Bar(), on_progress
+
+
+def kernels_note(show: bool) -> None:
+    """Say that the model's kernels are being compiled when numba's cache has none for this
+    version of the sources (the first run of a version: minutes, then loaded in seconds)."""
+    if not triton.kernels_cached():
+        feedback.note("compiling the model's kernels, first run of this version only "
+                      "(a few minutes; later runs load them in seconds)", show=show)
 
 
 #: wall seconds between progress lines when stderr is not a terminal (a log file)
-PROGRESS_LOG_INTERVAL = 5.0
+PROGRESS_LOG_INTERVAL = feedback.LOG_INTERVAL
 
 
 def progress_mininterval(stream=None) -> float:
-    """tqdm's ``mininterval`` [s]: its default 0.1 s on a terminal; in a log file (not a
-    TTY) one line every `PROGRESS_LOG_INTERVAL` wall seconds, not one per update."""
-    stream = sys.stderr if stream is None else stream
-    try:
-        tty = stream.isatty()
-    except (AttributeError, ValueError):
-        tty = False
-    return 0.1 if tty else PROGRESS_LOG_INTERVAL
+    """tqdm's ``mininterval`` [s] (`salacia.progress.mininterval`): its default 0.1 s on a
+    terminal; in a log file (not a TTY) one line every `PROGRESS_LOG_INTERVAL` wall seconds."""
+    return feedback.mininterval(stream)
 
 
 def sim_limits(sim) -> "protection.ProtectionLimits":

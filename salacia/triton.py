@@ -27,6 +27,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
+import os
 import time
 from collections import namedtuple
 from dataclasses import dataclass
@@ -42,8 +43,8 @@ from salacia.control_kernels import filtered_attitude, levelling_correction
 from salacia.extremes import leg_monitor, new_extremes, track_dc_link, track_machines, track_step
 from salacia.interrupts import Interrupted
 from salacia.plant import (LegBasis, Plant, RunOptions, StateLayout, build_plant, full_rhs, initial_history,
-                           initial_state, leg_basis, leg_interface_at, leg_interface_forces, mechanics_rhs,
-                           observed_leg_state, spudcan_positions, spudcan_reaction, state_layout,
+                           initial_state, leg_basis, leg_hydro_loads, leg_interface_at, leg_interface_forces,
+                           mechanics_rhs, observed_leg_state, spudcan_positions, spudcan_reaction, state_layout,
                            static_model_inputs, updated_histories)
 
 log = logging.getLogger(__name__)
@@ -83,6 +84,19 @@ def book_electrics(books, dc, dc_args, ls0, lr0, ls1, lr1, u0, omega_u, om0, om1
     drive_energy.book_sample(books, dc, dc_args, ls0, lr0, ls1, lr1, u0, omega_u, om0, om1, dt, mp.R_s, mp.R_r,
                              mp.L_s, mp.L_r, mp.L_m, mp.pole_pairs)
     track_dc_link(t, dc[0], ext)
+
+
+def kernels_cached() -> bool:
+    """True when the fast path's compiled loop (`_run_windows`) is compiled in this process
+    or found in numba's disk cache for these sources; False on the first run of a version,
+    when the first call compiles the model's kernels for minutes."""
+    if _run_windows.signatures:
+        return True
+    try:
+        index = _run_windows._cache._cache_file._index_path  # numba's cache index file
+    except AttributeError:  # another numba's internals: nothing to say
+        return True
+    return os.path.exists(index)
 
 
 class SimulationError(RuntimeError):
@@ -564,7 +578,8 @@ def derived_outputs(ctx: _OutputContext, P: Plant, t: float, y: np.ndarray, hist
         v_set = 0.0
     shape3 = (3, jp.n_levels, 2)
     h = P.hull
-    return vessel_outputs(ctx, P, y, history) | {
+    hydro = leg_hydro_loads(t, x, xd, la) if la.hydro_on else {}
+    return vessel_outputs(ctx, P, y, history) | hydro | {
         "hull_translation": hq[:3].copy(),
         "hull_rotation": hq[3:].copy(),
         # the incident wave at the hull centre, eta = sum a sin(w t + phi) (salacia.sea)

@@ -603,3 +603,43 @@ def test_coupled_leg_with_hydrodynamics_conserves_energy_without_drag_and_loses_
     assert np.max(np.abs(e - e[0])) < 1e-6 * scale, (scale, e - e[0])
     scale, ed = _hydro_energy_run(drag=True)
     assert np.all(np.diff(ed) < 1e-6 * scale) and ed[-1] < ed[0] - 1e-3 * scale, (scale, ed - ed[0])
+
+
+def test_results_hydrodynamic_loads_in_a_uniform_current_match_the_drag_formula(tmp_path):
+    """results.nc's hydrodynamic loads of the leg (``[leg] hydrodynamics = morison``): a leg
+    at rest in still water with a uniform 1 m/s current along x feels, on its members,
+    Σ ½ ρ C_D D l_w |u_n| u_n with u_n = U − (U·e) e the velocity normal to each member and
+    l_w its wetted length (DNV-RP-C205 6.7.2), and on its spudcan ½ ρ C_D,lat (2 r h) U²
+    (Hoerner's cylinder across the flow); the spudcan's heave added mass is the one in the
+    leg's mass matrix at its initial gap.  Tolerance 1e-3: the reference is the undeformed
+    geometry, the run's the static equilibrium (deflections of millimetres on 75 m)."""
+    from salacia import runner
+    from salacia.results import LEG_HYDRO_SERIES, open_results
+
+    u_c, rho = 1.0, 1025.0
+    cfg = load_config(ROOT / "config.ini", {"leg.hydrodynamics": "morison", "leg.currentSpeed": u_c,
+                                            "sea.waveHeight": 0.0, "simulation.duration": 0.01,
+                                            "output.rate": 100.0})
+    model = build_model(cfg, bem_cache_dir=str(ROOT / ".cache/bem"))
+    res = runner.run_simulation(cfg, run_id="current", output_dir=tmp_path, progress=False, model=model)
+    assert res.complete, res.stop_reason
+    me, g = model.morison, model.geometry
+    nodes = g.nodes[me.nodes]
+    za, zb = nodes[me.end_a, 2], nodes[me.end_b, 2]
+    ta, tb = lh._wetted_interval(za, zb, me.z_top)
+    u = np.array([u_c, 0.0, 0.0])
+    u_n = u - (me.axis @ u)[:, None] * me.axis
+    speed = np.linalg.norm(u_n, axis=1)
+    members = (0.5 * rho * me.cd * me.diameter * me.length * (tb - ta) * speed)[:, None] * u_n
+    lp = model.leg_params
+    spud = 0.5 * rho * cfg.leg.spudcan_lateral_drag_coefficient * 2.0 * lp.r_spudcan * lp.h_spudcan * u_c ** 2
+    with open_results(tmp_path / "current" / "results.nc") as ds:
+        for name, s in LEG_HYDRO_SERIES.items():
+            assert ds[name].attrs["units"] == s.units
+        f_members = ds["leg_morison_force"].values[0]
+        f_spud = ds["spudcan_fluid_force"].values[0]
+        m_spud = ds["spudcan_added_mass"].values[0]
+        assert np.all(ds["spudcan_added_mass_force"].values[0] == 0.0)  # at rest: no velocity terms
+    np.testing.assert_allclose(f_members, members.sum(axis=0), rtol=1e-3, atol=1e-3 * abs(members[:, 0].sum()))
+    np.testing.assert_allclose(f_spud, [spud, 0.0, 0.0], rtol=1e-3, atol=1e-3 * spud)
+    assert m_spud[2] == pytest.approx(model.spudcan_hydro.mass_ref[2], rel=1e-3)  # the gap moved by the sag

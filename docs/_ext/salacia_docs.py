@@ -224,6 +224,11 @@ def results_variables() -> str:
     for name, s in results.RUN_SERIES.items():
         dims = ", ".join(("time",) + tuple(s.dims))
         lines.append(f"| `{name}` | {dims} | {_md(s.units)} | {_cell(_md(s.long_name))} |")
+    lines += ["", "With `[leg] hydrodynamics = morison` the file also holds the leg's hydrodynamic loads:", "",
+              "| variable | dimensions | units | meaning |", "|---|---|---|---|"]
+    for name, s in results.LEG_HYDRO_SERIES.items():
+        dims = ", ".join(("time",) + tuple(s.dims))
+        lines.append(f"| `{name}` | {dims} | {_md(s.units)} | {_cell(_md(s.long_name))} |")
     lines += ["", "Dimensions (their coordinates carry these `long_name`s):", "",
               "| dimension | meaning |", "|---|---|", "| `time` | simulated time from the start of the run [s] |"]
     for dim, meaning in results.DIM_LONG_NAMES.items():
