@@ -549,7 +549,7 @@ def _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers, 
     Ctrl-C's `Interrupted`/KeyboardInterrupt included (both BaseExceptions: the wait below
     lets them through), terminates the workers first."""
     import multiprocessing
-    from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
+    from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
 
     blocks = _frequency_blocks(len(omegas), n_workers)
@@ -567,7 +567,7 @@ def _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers, 
                         type(exc).__name__, exc)
             _stop_workers(pool)
             return None
-        done, _ = wait(futures, return_when=FIRST_EXCEPTION)  # all, or the first failure
+        done = _wait_for_blocks(futures, [len(b) for b in blocks], show_progress and len(blocks) > 1)
         for block, future in zip(blocks, futures):
             exc = future.exception() if future in done else None
             if exc is None:
@@ -587,6 +587,31 @@ def _solve_in_workers(body, omegas, directions, water_depth, rho, g, n_workers, 
         raise
     pool.shutdown(wait=True)
     return parts
+
+
+def _wait_for_blocks(futures, block_sizes, show_progress):
+    """Wait for every block's future, or the first to fail; with ``show_progress`` a bar of
+    the frequencies of the finished blocks (one worker's own bar covers a single block).
+    Returns the finished futures."""
+    from concurrent.futures import FIRST_COMPLETED, FIRST_EXCEPTION, wait
+
+    from salacia import progress as feedback
+
+    if not show_progress:
+        return wait(futures, return_when=FIRST_EXCEPTION)[0]
+    bar = feedback.bar(sum(block_sizes), "hull BEM", "frequency", show=True)
+    size = dict(zip(futures, block_sizes))
+    done, pending = set(), set(futures)
+    try:
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            done |= finished
+            bar.update(sum(size[f] for f in finished))
+            if any(f.exception() is not None for f in finished):
+                break
+    finally:
+        bar.close()
+    return done
 
 
 def _solve_bem(body, omegas, directions, water_depth, rho, g, *, workers=None, show_progress=False):

@@ -64,3 +64,19 @@ def test_run_bar_starts_at_the_first_callback(monkeypatch):
     lines = [s for s in log.getvalue().replace("\r", "\n").splitlines() if s.strip()]
     assert lines and "10.00/10.0 s simulated" in lines[-1]
     assert len(lines) <= 3  # throttled in a log file: not one line per update
+
+
+def test_bem_blocks_in_workers_are_counted_as_they_finish(capsys):
+    """Several worker blocks: the parent's bar counts the frequencies of finished blocks and
+    stops at the first failed one."""
+    from concurrent.futures import Future
+
+    futures = [Future() for _ in range(3)]
+    for f in futures:
+        f.set_result([])
+    done = hull._wait_for_blocks(futures, [8, 8, 7], show_progress=True)
+    assert done == set(futures) and "23/23" in capsys.readouterr().err
+    failed = [Future(), Future()]
+    failed[0].set_exception(RuntimeError("block failed"))
+    done = hull._wait_for_blocks(failed, [8, 8], show_progress=True)  # the other never finishes
+    assert failed[0] in done and failed[1] not in done
