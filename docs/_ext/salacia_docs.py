@@ -36,7 +36,10 @@ import re
 from dataclasses import MISSING, fields
 from pathlib import Path
 
-from sphinx.util import logging as sphinx_logging
+try:  # Sphinx's logger inside a build; the standard one where the tests import this module
+    from sphinx.util import logging as sphinx_logging
+except ImportError:  # the [test] extra has no Sphinx
+    sphinx_logging = logging
 
 DOCS = Path(__file__).resolve().parents[1]
 ROOT = DOCS.parent
