@@ -435,7 +435,7 @@ class Config:
 
     def to_raw(self) -> dict[str, dict[str, str]]:
         """The config as ``{section: {camelKey: text}}``, exactly as a file holds it."""
-        return {name: {snake_to_camel(f.name): _format(getattr(getattr(self, name), f.name))
+        return {name: {snake_to_camel(f.name): format_value(getattr(getattr(self, name), f.name))
                        for f in fields(cls)}
                 for name, cls in SECTIONS.items()}
 
@@ -447,13 +447,14 @@ class Config:
 # --------------------------------------------------------------------------- parsing
 
 
-def _format(value) -> str:
+def format_value(value) -> str:
+    """A value as config.ini writes it (booleans true/false, lists and windows comma-separated)."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, tuple):
         if value and isinstance(value[0], tuple):
-            return ", ".join(f"{_format(a)}-{_format(b)}" for a, b in value)
-        return ", ".join(_format(v) for v in value)
+            return ", ".join(f"{format_value(a)}-{format_value(b)}" for a, b in value)
+        return ", ".join(format_value(v) for v in value)
     return str(value)
 
 
@@ -547,10 +548,10 @@ def _cross_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, A
                   f"must be smaller than braceOuterRadius = {leg.brace_outer_radius}"))
     jk = cfg.jacking
     if len(jk.level_heights) != jk.n_levels:
-        p.append(("jacking", "levelHeights", _format(jk.level_heights),
+        p.append(("jacking", "levelHeights", format_value(jk.level_heights),
                   f"expected nLevels = {jk.n_levels} heights"))
     elif any(b <= a for a, b in zip(jk.level_heights, jk.level_heights[1:])):
-        p.append(("jacking", "levelHeights", _format(jk.level_heights), "heights must be strictly ascending"))
+        p.append(("jacking", "levelHeights", format_value(jk.level_heights), "heights must be strictly ascending"))
     gd = cfg.guides
     if gd.upper_height <= gd.lower_height:
         p.append(("guides", "upperHeight", gd.upper_height,
@@ -828,16 +829,16 @@ def _vessel_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
     vs, hull, leg = cfg.vessel, cfg.hull, cfg.leg
     n = len(vs.leg_x)
     if not 1 <= n <= MAX_LEGS:
-        p.append(("vessel", "legX", _format(vs.leg_x), f"expected 1 to {MAX_LEGS} leg positions"))
+        p.append(("vessel", "legX", format_value(vs.leg_x), f"expected 1 to {MAX_LEGS} leg positions"))
         return p
     if len(vs.leg_y) != n:
-        p.append(("vessel", "legY", _format(vs.leg_y), f"expected one y per leg: legX has {n}"))
+        p.append(("vessel", "legY", format_value(vs.leg_y), f"expected one y per leg: legX has {n}"))
         return p
     for key, values in (("legSeabedCurves", vs.leg_seabed_curves), ("legClearances", vs.leg_clearances)):
         if values and len(values) != n:
-            p.append(("vessel", key, _format(values), f"expected empty or one entry per leg ({n})"))
+            p.append(("vessel", key, format_value(values), f"expected empty or one entry per leg ({n})"))
     if any(c < 0.0 for c in vs.leg_clearances):
-        p.append(("vessel", "legClearances", _format(vs.leg_clearances), "clearances must be >= 0 m"))
+        p.append(("vessel", "legClearances", format_value(vs.leg_clearances), "clearances must be >= 0 m"))
     if vs.detail_leg >= n:
         p.append(("vessel", "detailLeg", vs.detail_leg, f"out of range: allowed [0, {n - 1}] (legs 0..{n - 1})"))
     # the chords (b_bay/√3 from the axis) pass through the hull's leg wells
@@ -852,7 +853,7 @@ def _vessel_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
         for j in range(i + 1, n):
             d = math.hypot(vs.leg_x[i] - vs.leg_x[j], vs.leg_y[i] - vs.leg_y[j])
             if d < 2.0 * leg.spudcan_radius:
-                p.append(("vessel", "legX", _format(vs.leg_x),
+                p.append(("vessel", "legX", format_value(vs.leg_x),
                           f"legs {i} and {j} are {d:.2f} m apart: their spudcans (radius "
                           f"{leg.spudcan_radius:g} m) overlap"))
     return p
@@ -1282,7 +1283,7 @@ def _merge_overrides(raw: dict[str, dict[str, str]], overrides: Mapping[str, Any
             problems.append((section, key, value, f"unknown section; expected one of {', '.join(SECTIONS)}"))
             continue
         camel = snake_to_camel(key) if "_" in key else key
-        raw.setdefault(section, {})[camel] = value if isinstance(value, str) else _format(
+        raw.setdefault(section, {})[camel] = value if isinstance(value, str) else format_value(
             tuple(value) if isinstance(value, list) else value)
     return problems
 
@@ -1375,7 +1376,7 @@ def default_ini_text(cfg: Config | None = None) -> str:
             meta = f.metadata
             allowed = _allowed(meta)
             comment = f"{meta['unit']}; {meta['doc']}" + (f"; allowed {allowed}" if allowed else "")
-            out.append(f"{snake_to_camel(f.name)} = {_format(getattr(getattr(cfg, name), f.name))}"
+            out.append(f"{snake_to_camel(f.name)} = {format_value(getattr(getattr(cfg, name), f.name))}"
                        f"    ; {comment}")
         out.append("")
     return "\n".join(out)

@@ -88,6 +88,21 @@ def _is_spawned_worker(pid: int) -> bool:
         return False
 
 
+def _signal_and_wait(proc, signum: int, timeout: float) -> float:
+    """Send ``signum`` to ``proc`` and wait for it to end: the wall seconds it took [s]."""
+    t_signal = time.perf_counter()
+    proc.send_signal(signum)
+    proc.wait(timeout=timeout)
+    return time.perf_counter() - t_signal
+
+
+def _kill_if_running(proc) -> None:
+    """Kill ``proc`` if a failed wait left it running."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait()
+
+
 def _alive(pid: int) -> bool:
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
@@ -119,14 +134,9 @@ def test_sigint_during_the_hull_bem_stops_at_once(tmp_path):
         lines.wait_for("Solve ", 8.0)
         time.sleep(1.0)
         workers = [c for c in _children(proc.pid) if _is_spawned_worker(c)]
-        t_signal = time.perf_counter()
-        proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=30)
-        stop_s = time.perf_counter() - t_signal
+        stop_s = _signal_and_wait(proc, signal.SIGINT, 30)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        _kill_if_running(proc)
     err = lines.text()
     assert proc.returncode == 130, err
     assert stop_s < 10.0, (stop_s, err)
@@ -168,14 +178,9 @@ def test_sigterm_between_output_samples_stops_within_a_poll_span(tmp_path):
         assert lines.wait_for("s simulated", 600), lines.text()  # the model is built, the bar is up
         # (before the poll between output samples, the bar moved at output samples only: none here)
         lines.wait_for(integrating, 600)
-        t_signal = time.perf_counter()
-        proc.send_signal(signal.SIGTERM)
-        proc.wait(timeout=60)
-        stop_s = time.perf_counter() - t_signal
+        stop_s = _signal_and_wait(proc, signal.SIGTERM, 60)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        _kill_if_running(proc)
     err = lines.text()
     assert proc.returncode == 143, err
     assert stop_s < 15.0, stop_s

@@ -152,17 +152,6 @@ def _design_links(text: str) -> str:
     return _DESIGN_CITATION.sub(one, text)
 
 
-def _format(value) -> str:
-    """A default as config.ini writes it."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, tuple):
-        if value and isinstance(value[0], tuple):
-            return ", ".join(f"{_format(a)}-{_format(b)}" for a, b in value)
-        return ", ".join(_format(v) for v in value)
-    return str(value)
-
-
 def _number(x) -> str:
     return f"{x:g}" if isinstance(x, float) else str(x)
 
@@ -208,7 +197,7 @@ def config_reference() -> str:
         for f in fields(cls):
             meta = f.metadata
             default = f.default if f.default is not MISSING else f.default_factory()  # type: ignore[misc]
-            shown = _format(default)
+            shown = config.format_value(default)
             shown = f"`{shown}`" if shown else "(empty)"
             lines.append(f"| `{config.snake_to_camel(f.name)}` | {shown} | {_md(meta.get('unit', '-'))} | "
                          f"{_allowed(meta)} | {_cell(_md(meta.get('doc', '')))} |")
