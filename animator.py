@@ -10,7 +10,7 @@ scale; 50-200 makes bending visible); ``--fps``: frames per second (default 10).
 Written to ``<output-dir>/<run-id>/animation.mp4`` through the ffmpeg binary bundled by
 the ``imageio-ffmpeg`` dependency (no system package needed; an ``ffmpeg`` on PATH if that
 wheel has no binary for the platform), else ``animation.gif`` (Pillow); a progress bar
-shows while frames are rendered.  The leg for ParaView: ``python -m salacia.vtk_export``.
+shows while frames are rendered.  The leg for ParaView: ``python -m salacia.post.vtk_export``.
 """
 
 from __future__ import annotations
@@ -19,7 +19,8 @@ import argparse
 import logging
 import sys
 
-from salacia import animation, neptunus
+from salacia.post import animation
+from salacia.post import neptunus
 
 
 def parse_args(argv=None) -> argparse.Namespace:

@@ -19,7 +19,7 @@ import sys
 
 def _stop_at_once(signum, frame):
     """SIGINT/SIGTERM while solver.py imports its modules, before `main` installs its
-    `salacia.interrupts.SignalGuard`: nothing has started, so one line and exit now (an
+    `salacia.io.interrupts.SignalGuard`: nothing has started, so one line and exit now (an
     exception raised inside an import can come out as another error, or a traceback)."""
     os.write(2, f"stopped: interrupted by {signal.Signals(signum).name} before the run started; "
                 "nothing was written\n".encode())
@@ -32,8 +32,10 @@ if __name__ == "__main__":  # first, before any import that may take a while (nu
 
 import argparse  # noqa: E402
 
-from salacia.config import ConfigError, check_run, load_config, overridden_keys  # noqa: E402
-from salacia.interrupts import Interrupted, SignalGuard, exit_status  # noqa: E402
+from salacia.config import load_config, overridden_keys  # noqa: E402
+from salacia.errors import InputError  # noqa: E402
+from salacia.geometrybuilder import check_inputs, check_run  # noqa: E402
+from salacia.io.interrupts import Interrupted, SignalGuard, exit_status  # noqa: E402
 
 EXIT_BAD_INPUT, EXIT_OUTPUT = 2, 4
 
@@ -42,7 +44,7 @@ def parse_overrides(items: list[str]) -> dict[str, str]:
     overrides = {}
     for item in items:
         if "=" not in item or "." not in item.split("=", 1)[0]:
-            raise ConfigError([("--set", "", item, "expected section.key=value, e.g. sea.waveHeight=3.0")],
+            raise InputError([("--set", "", item, "expected section.key=value, e.g. sea.waveHeight=3.0")],
                               "command line")
         key, value = item.split("=", 1)
         overrides[key.strip()] = value.strip()
@@ -92,19 +94,19 @@ def _run(args) -> int:
         if args.duration is not None:
             overrides["simulation.duration"] = str(args.duration)
         cfg = load_config(args.config, overrides)
-        if not args.modes_only:
-            check_run(cfg, source=_source(args, overrides), overridden=overridden_keys(overrides))
-    except ConfigError as exc:
+        check = check_inputs if args.modes_only else check_run
+        check(cfg, source=_source(args, overrides), overridden=overridden_keys(overrides))
+    except InputError as exc:
         return _error(exc)
 
     if args.modes_only:
         from salacia.geometrybuilder import build_model
-        from salacia.progress import console_progress
+        from salacia.io.progress import console_progress
         try:
             with console_progress(not args.no_progress):
                 model = build_model(cfg)
-        except ConfigError as exc:
-            return _error(ConfigError(exc.problems, _source(args, overrides), overridden_keys(overrides)))
+        except InputError as exc:
+            return _error(InputError(exc.problems, _source(args, overrides), overridden_keys(overrides)))
         print(model.describe())
         return 0
 
@@ -112,8 +114,8 @@ def _run(args) -> int:
     try:
         result = run_simulation(cfg, run_id=args.run_id, output_dir=args.output_dir,
                                 progress=not args.no_progress)
-    except ConfigError as exc:  # found while building the model: still bad input, nothing written
-        return _error(ConfigError(exc.problems, _source(args, overrides), overridden_keys(overrides)))
+    except InputError as exc:  # found while building the model: still bad input, nothing written
+        return _error(InputError(exc.problems, _source(args, overrides), overridden_keys(overrides)))
     except RunFolderError as exc:
         return _error(exc)
     except OSError as exc:  # the run folder could not be written at all (disk full)

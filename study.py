@@ -30,9 +30,9 @@ from solver import parse_overrides  # noqa: E402
 
 
 def _run(argv: list[str]) -> int:
-    from salacia.config import ConfigError
-    from salacia.study import StudyError, load_study
-    from salacia.study_runner import StudyLocked, check_study_dir, run_study
+    from salacia.config import InputError
+    from salacia.study.definition import StudyError, load_study
+    from salacia.study.runner import StudyLocked, check_study_dir, run_study
 
     parser = argparse.ArgumentParser(prog="study.py", description=__doc__.splitlines()[0],
                                      epilog="python study.py plot STUDY_ID [--output-dir DIR] draws the figures")
@@ -59,7 +59,7 @@ def _run(argv: list[str]) -> int:
         study = load_study(args.study_file, overrides, args.output_dir)
         # before anything is created: a file in the way, a read-only folder, a full disk
         check_study_dir(study, "--output-dir" if args.output_dir is not None else "[output] directory")
-    except ConfigError as exc:
+    except InputError as exc:
         print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     except StudyError as exc:
@@ -96,7 +96,7 @@ def _plot(argv: list[str]) -> int:
     parser.add_argument("--output-dir", default="output", help="parent of the study folder (default: output)")
     parser.add_argument("--format", default="png", choices=("png", "pdf"))
     args = parser.parse_args(argv)
-    from salacia.study_figures import StudyNotFoundError, make_study_figures
+    from salacia.study.figures import StudyNotFoundError, make_study_figures
 
     try:
         report = make_study_figures(args.study_id, args.output_dir, fmt=args.format)

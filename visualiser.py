@@ -19,7 +19,7 @@ import logging
 import sys
 from pathlib import Path
 
-from salacia import neptunus
+from salacia.post import neptunus
 
 log = logging.getLogger("visualiser")
 

@@ -5,7 +5,7 @@ process (``workers=1``, the default) and in one worker process per CPU, each int
     .venv/bin/python benchmarks/bem_sweep_memory.py [--cache-dir DIR] [--modes serial,workers]
         [--panel-size 2.0] [--frequencies 8]
 
-The sweep is the one `salacia.hull.build_hull_model` solves for ``config.ini``: the
+The sweep is the one `salacia.hull.model.build_hull_model` solves for ``config.ini``: the
 `radiation_grid` of ``[hull] radiationOmegaMin/Step/Max`` at the `excitation_headings`, the
 draught of the hull with all its legs, ``[hull] panelSize`` (``--panel-size`` and
 ``--frequencies``, the first n of the grid, only for a quick check).  Each mode runs in a
@@ -83,13 +83,14 @@ class _PeakSampler(threading.Thread):
 
 def _default_sweep(panel_size=None, n_frequencies=None) -> dict:
     """The Cummins sweep `build_hull_model` solves for config.ini (`_cummins_terms`)."""
-    from salacia import hull, leg
-    from salacia.config import ConfigError, default_config, load_config
-    from salacia.sea import SeaState
+    from salacia.hull import model as hull
+    from salacia.leg import truss as leg
+    from salacia.config import InputError, default_config, load_config
+    from salacia.sea.waves import SeaState
 
     try:
         cfg, source = load_config(str(ROOT / "config.ini")), "config.ini"
-    except ConfigError as exc:  # a key of another section being added meanwhile: same [hull], [sea]
+    except InputError as exc:  # a key of another section being added meanwhile: same [hull], [sea]
         print(f"config.ini not loadable ({exc}); using default_config()", file=sys.stderr)
         cfg, source = default_config(), "default_config()"
     sea, hc = SeaState.from_config(cfg), cfg.hull
@@ -111,7 +112,7 @@ def _one(mode: str, cache_dir: Path, panel_size, n_frequencies) -> dict:
 
     logging.basicConfig(level=logging.WARNING, stream=sys.stderr)
     logging.getLogger("salacia").setLevel(logging.INFO)
-    from salacia import hull
+    from salacia.hull import model as hull
 
     sweep = _default_sweep(panel_size, n_frequencies)
     if mode == "before":

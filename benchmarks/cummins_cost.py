@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Cost of the hull's radiation states (issue 11): the default case with the
+"""Cost of the hull's radiation states: the default case with the
 frequency-domain hull against the same case through the Cummins equation, and with three
 draught-dependent BEM sets (`[hull] draughtSets = 3`, wetted-box hydrostatics).
 
@@ -60,7 +60,7 @@ def main(argv=None) -> int:
         rss = max(r["peak_rss_MB"] for r in rows[c])
         lines.append(f"| {c} | {walls} | {med[c]:.1f} | {spw:.3f} | {steps:.2f} | {rss:.0f} |")
     lines += ["", f"Radiation states add **{100 * (ratio - 1):+.1f} %** to the wall time of the default run "
-                  f"(issue 11 asks <= 15 %); with three draught sets **{100 * (ratio_sets - 1):+.1f} %**."]
+                  f"(the budget: <= 15 %); with three draught sets **{100 * (ratio_sets - 1):+.1f} %**."]
     (HERE / "cummins_cost.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

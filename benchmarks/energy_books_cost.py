@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Cost of the drives' energy books per controller sample, in compiled code (issue 13).
+"""Cost of the drives' energy books per controller sample, in compiled code.
 
     .venv/bin/python benchmarks/energy_books_cost.py [--samples 25000] [--repeats 3]
 
@@ -21,7 +21,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from salacia import drive_energy
+from salacia.drives import energy as drive_energy
 from salacia.config import default_config
 from salacia.geometrybuilder import build_model
 from salacia.triton import Simulation, book_electrics, electrical_sample

@@ -8,9 +8,9 @@ Regenerates ``benchmarks/four_leg_bem_convergence.md``.  Run from the repository
 thread each; the finest size, 0.75 m, takes 84 s and 5.4 GB).
 
 Hull: the 132 m × 39 m × 10 m box of docs/four-leg-wtiv.md, m_hull = 18 000 t plus four
-default legs (`salacia.leg.leg_mass`, ≈ 726 t each incl. spudcan) → draught ≈ 3.96 m;
+default legs (`salacia.leg.truss.leg_mass`, ≈ 726 t each incl. spudcan) → draught ≈ 3.96 m;
 rotation centre = centre of gravity = hull centroid (h/2 above the keel), as
-`salacia.hull.build_hull_model` uses.  Sea: d = 40 m, T = 8 s, ψ_h = 30°, ρ = 1025 kg/m³,
+`salacia.hull.model.build_hull_model` uses.  Sea: d = 40 m, T = 8 s, ψ_h = 30°, ρ = 1025 kg/m³,
 g = 9.81 m/s² (the shipped config's sea state).
 
 Each panel size is solved in a fresh subprocess (this script with ``--worker``), so that
@@ -19,7 +19,7 @@ subprocess first makes a throw-away 8 m-panel solve at another frequency, so the
 solve carries no Capytaine start-up.  Results go through a temporary cache folder (never
 ``.cache/bem``), deleted afterwards.  Sizes whose predicted memory exceeds
 ``--max-memory-gb`` or whose predicted solve time exceeds ``--max-solve-s`` are skipped
-and listed; the prediction is `salacia.hull.bem_resource_estimate`, and for the time also
+and listed; the prediction is `salacia.hull.model.bem_resource_estimate`, and for the time also
 the last measured solve scaled by (N/N_last)³ (the LU's cost), whichever is larger.
 """
 
@@ -67,9 +67,9 @@ THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NU
 
 
 def leg_mass_default() -> float:
-    """Mass of one default leg incl. spudcan [kg] (`salacia.leg.leg_mass` of the default config)."""
+    """Mass of one default leg incl. spudcan [kg] (`salacia.leg.truss.leg_mass` of the default config)."""
     from salacia.config import default_config
-    from salacia.leg import LegParameters, leg_mass
+    from salacia.leg.truss import LegParameters, leg_mass
 
     return leg_mass(LegParameters.from_config(default_config()))
 
@@ -92,7 +92,7 @@ def worker(panel_size: float, draught: float) -> dict:
     import numpy as np
 
     logging.getLogger("capytaine").setLevel(logging.WARNING)
-    from salacia.hull import box_hydrodynamics, box_mesh
+    from salacia.hull.model import box_hydrodynamics, box_mesh
 
     omega = 2.0 * math.pi / PERIOD
     t_proc = time.perf_counter()
@@ -240,7 +240,7 @@ def write_markdown(path: Path, results: list, skipped: list, facts: dict, draugh
         f"{N_LEGS} × {m_leg / 1e3:.2f} t legs → draught T = {draught:.4f} m; rotation centre = centre of "
         f"gravity = hull centroid ({HEIGHT / 2:g} m above the keel); d = {WATER_DEPTH:g} m, "
         f"T_w = {PERIOD:g} s (ω = {2 * math.pi / PERIOD:.4f} rad/s), ψ_h = {HEADING_DEG:g}°, "
-        f"ρ = {RHO:g} kg/m³, g = {G:g} m/s². `salacia.hull.box_hydrodynamics` (Capytaine default "
+        f"ρ = {RHO:g} kg/m³, g = {G:g} m/s². `salacia.hull.model.box_hydrodynamics` (Capytaine default "
         f"solver, both reflection planes), lid: "
         f"{'none' if all(r['lid_z'] is None for r in results) else 'see rows'}.",
         "",
@@ -253,7 +253,7 @@ def write_markdown(path: Path, results: list, skipped: list, facts: dict, draugh
         "| solve [s] | est. solve [s] | process [s] |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    from salacia.hull import bem_resource_estimate
+    from salacia.hull.model import bem_resource_estimate
 
     for r in results:
         e = bem_resource_estimate(LENGTH, WIDTH, draught, r["panel_size"])
@@ -267,7 +267,7 @@ def write_markdown(path: Path, results: list, skipped: list, facts: dict, draugh
         "",
         "peak RSS = `resource.getrusage(RUSAGE_SELF).ru_maxrss` of the subprocess (imports, a warm-up "
         "8 m solve and the timed solve); RSS before solve = its resident memory just before the timed "
-        "solve, so the solve's own peak is about the difference. est. = `salacia.hull.bem_resource_estimate` "
+        "solve, so the solve's own peak is about the difference. est. = `salacia.hull.model.bem_resource_estimate` "
         "(36 N² B + 50 MB; 2.6 s × (N/2000)², fitted on the thesis barge). process = the whole subprocess "
         "(start-up, warm-up, timed solve).",
         "",
@@ -360,7 +360,7 @@ def main(argv=None) -> int:
         print("RESULT " + json.dumps(worker(args.worker, args.draught)), flush=True)
         return 0
 
-    from salacia.hull import available_memory, bem_resource_estimate, draught as hull_draught
+    from salacia.hull.model import available_memory, bem_resource_estimate, draught as hull_draught
 
     shown = list(argv if argv is not None else sys.argv[1:])
     facts = machine_facts(args.threads)

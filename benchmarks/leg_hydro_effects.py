@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""What each addition of issue 12 changes in the default run (docs/results/extended-physics.md,
+"""What each leg-physics option (`VARIANTS`) changes in the default run (docs/results/extended-physics.md,
 "Leg and spudcan hydrodynamics"): first impact, impact velocity, peak seabed force, peak chord load, the
 first two leg frequencies and the integration's cost, with and without each option.
 
@@ -39,7 +39,7 @@ ROOT = HERE.parent
 
 M = {"leg.hydrodynamics": "morison"}
 #: the thesis' hull (added mass and damping at the wave frequency), not the Cummins default:
-#: the variants add issue 12's leg loads to the thesis model
+#: the variants add the leg's hydrodynamics and geometric stiffness to the thesis model
 THESIS_HULL = {"hull.hydrodynamics": "frequency"}
 VARIANTS = {
     "thesis (all off)": {},
@@ -55,7 +55,7 @@ VARIANTS = {
 
 def run_variant(name: str, duration: float, rate: float) -> dict:
     sys.path.insert(0, str(ROOT))
-    from salacia import leg
+    from salacia.leg import truss as leg
     from salacia.config import load_config
     from salacia.geometrybuilder import build_model
     from salacia.triton import Simulation

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Speed and memory of the coupled simulation (issue 6 targets).
+"""Speed and memory of the coupled simulation.
 
     .venv/bin/python benchmarks/run_benchmarks.py [--duration 20] [--cases dtc-fast vhz-fast ...]
 
@@ -41,11 +41,11 @@ CASES = {
     "vhz-fast": ("vhz_closed", 2000.0, "fast", "config.ini", FREQUENCY_HULL),
     "dtc-rk45": ("dtc", 25000.0, "rk45", "config.ini", FREQUENCY_HULL),
     "vhz-rk45": ("vhz_closed", 2000.0, "rk45", "config.ini", FREQUENCY_HULL),
-    # the four-legged WTIV (issue 14): 4 legs, 72 machines (the example sets frequency)
+    # the four-legged WTIV: 4 legs, 72 machines (the example sets frequency)
     "dtc-fast-4legs": ("dtc", 25000.0, "fast", "examples/four_leg_wtiv.ini"),
-    # the hull's radiation memory (issue 11): the default case, through the Cummins equation
+    # the hull's radiation memory: the default case, through the Cummins equation
     "dtc-fast-cummins": ("dtc", 25000.0, "fast", "config.ini", {"hull.hydrodynamics": "cummins", **THESIS_SEABED}),
-    # ... with three draught-dependent BEM sets (issue 11 item 3): 3 realisations' states
+    # ... with three draught-dependent BEM sets: 3 realisations' states
     "dtc-fast-cummins-draught": ("dtc", 25000.0, "fast", "config.ini",
                                  {"hull.hydrodynamics": "cummins", "hull.hydrostatics": "wetted_box",
                                   "hull.draughtSets": 3, **THESIS_SEABED}),

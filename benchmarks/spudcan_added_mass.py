@@ -1,6 +1,6 @@
 """Spudcan added mass in infinite fluid and above the seabed, by Capytaine (BEM).
 
-The source of the tables in `salacia.leg_hydro` (``SPUDCAN_FAR_FIELD``,
+The source of the tables in `salacia.leg.hydro` (``SPUDCAN_FAR_FIELD``,
 ``SPUDCAN_SEABED_TABLE``); writes ``benchmarks/spudcan_added_mass.json`` and prints the
 tables.  Run (≈ 15 min on two cores):
 

@@ -6,7 +6,7 @@ metadata carries its unit, its allowed range or choices and a one-line doc; the
 dataclass defaults are the thesis base case (Tables 5.1-5.5, B.3) plus our own design
 of the withheld interfaces and control (docs/theory/).
 
-Every problem in a file is collected and reported at once in one `ConfigError`
+Every problem in a file is collected and reported at once in one `InputError`
 that names section, key, value and what is allowed.  Unknown sections or keys and
 missing keys are errors.  Values are SI, except where a key's comment says degrees
 (angles are converted to radians by the sub-models, not here).
@@ -25,8 +25,10 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Mapping
 
+from salacia.errors import InputError, InputWarning, camel_to_snake, format_value, snake_to_camel
+
 __all__ = [
-    "ConfigError",
+    "InputError",
     "Config",
     "SimulationConfig",
     "OutputConfig",
@@ -42,8 +44,9 @@ __all__ = [
     "ProtectionConfig",
     "VesselConfig",
     "load_config",
-    "drive_problems",
-    "check_run",
+    "issue_warnings",
+    "output_rate_problem",
+    "min_step_problems",
     "read_text_utf8",
     "overridden_keys",
     "default_config",
@@ -51,39 +54,13 @@ __all__ = [
 ]
 
 
-class ConfigError(ValueError):
-    """One or more invalid entries of a configuration.
-
-    ``problems`` is a list of ``(section, key, value, message)`` tuples.
-    """
-
-    def __init__(self, problems: list[tuple[str, str, Any, str]], source: str = "config",
-                 overridden=frozenset()):
-        self.problems = list(problems)
-        self.source = source
-        items = []
-        for section, key, value, message in self.problems:
-            where = f"[{section}] {key}" if key else f"[{section}]"
-            if (section, key) in overridden:
-                where += " (override)"
-            shown = "" if value is None else f" = {value!r}"
-            items.append(f"{where}{shown}: {message}")
-        # one problem: one line naming the file, section, key and value (issue 16)
-        if len(items) == 1:
-            text = f"{source}: {items[0]}"
-        else:
-            text = "\n".join([f"{len(items)} problems in {source}:"] + [f"  {s}" for s in items])
-        super().__init__(text)
 
 
-class InputWarning(UserWarning):
-    """An input that runs but is doubtful (e.g. a wave shorter than the hull's BEM panels
-    resolve): shown as one line ``warning: ...`` on stderr (`_one_line_warning`)."""
 
 
 _python_formatwarning = warnings.formatwarning
 #: Salacia's input warnings besides `InputWarning` (defined where the model needs them)
-_ONE_LINE_WARNINGS = ("salacia.sea.SeaDiscretisationWarning",)
+_ONE_LINE_WARNINGS = ("salacia.sea.waves.SeaDiscretisationWarning",)
 
 
 def _one_line_warning(message, category, filename, lineno, line=None):
@@ -107,7 +84,7 @@ warnings.filterwarnings("ignore", module=re.escape(_REFUSED_MODULE) + "$")
 _WARNING_REGISTRY: dict = {}
 
 
-def _issue_warnings(notes, refused: bool) -> None:
+def issue_warnings(notes, refused: bool) -> None:
     """Issue the ``(message, category)`` warnings of a check, each once per process; as
     `_REFUSED_MODULE` (not printed) when the config is refused."""
     for message, category in notes:
@@ -134,9 +111,6 @@ def param(default, unit: str = "-", doc: str = "", *, lo=None, hi=None,
     return field(default=default, metadata=meta)
 
 
-def snake_to_camel(name: str) -> str:
-    head, *rest = name.split("_")
-    return head + "".join(part[:1].upper() + part[1:] for part in rest)
 
 
 @dataclass(frozen=True)
@@ -176,7 +150,7 @@ class SeaConfig:
     """[sea]: regular oblique Airy wave (thesis Table 5.1) or irregular sea (docs/sea-states.md).
 
     ``model = jonswap | spectrum`` draw ``nComponents`` Airy waves from a spectrum
-    (`salacia.sea.IrregularSea.from_config`); the hull sees them through the Cummins
+    (`salacia.sea.waves.IrregularSea.from_config`); the hull sees them through the Cummins
     equation (``[hull] hydrodynamics = cummins``), the legs through their Morison loads.
     """
 
@@ -211,11 +185,11 @@ class HullConfig:
     mooring_period: float = param(25.0, "s", "T_moor (eq. 5.3)", lo=0.0, lo_open=True)
     panel_size: float = param(1.0, "m", "BEM panel size (convergence study: docs/hull-bem.md)", lo=0.05, hi=10.0)
     bem_cache_dir: str = param(".cache/bem", "-", "folder of cached BEM results (netCDF), outside git")
-    hydrodynamics: str = param("frequency", "-", "hull radiation: frequency (the thesis: added mass and damping at the wave frequency, one BEM frequency; regular waves only) or cummins (A∞ plus the radiation memory of the BEM damping over radiationOmegaMax as state-space states; any sea; one BEM sweep per hull and draught, 2-3 min at 1 m panels, cached in bemCacheDir; salacia/radiation.py, docs/hull-bem.md; examples/extended_physics.ini)", choices=("frequency", "cummins"))
+    hydrodynamics: str = param("frequency", "-", "hull radiation: frequency (the thesis: added mass and damping at the wave frequency, one BEM frequency; regular waves only) or cummins (A∞ plus the radiation memory of the BEM damping over radiationOmegaMax as state-space states; any sea; one BEM sweep per hull and draught, 2-3 min at 1 m panels, cached in bemCacheDir; salacia/hull/radiation.py, docs/hull-bem.md; examples/extended_physics.ini)", choices=("frequency", "cummins"))
     radiation_omega_min: float = param(0.1, "rad/s", "lowest BEM frequency of the Cummins grid (B is taken linear to 0 below; finite depth: Capytaine's Green function fails below K d ~ 0.03, 0.05 rad/s at 40 m); also the lowest wave component of an irregular sea", lo=0.01, hi=1.0)
     radiation_omega_step: float = param(0.05, "rad/s", "BEM frequency step of the Cummins grid (radiationOmegaMin..radiationOmegaMax; the memory is resolved up to π/step s)", lo=0.005, hi=0.5)
     radiation_omega_max: float = param(2.0, "rad/s", "highest BEM frequency of the Cummins grid (above it B is continued as ω⁻³ and the hull feels no wave excitation; docs/hull-bem.md: 1 m panels are unreliable above ~2.4 rad/s); must exceed the JONSWAP peak", lo=0.5, hi=8.0)
-    radiation_max_order: int = param(10, "-", "largest state-space order per coupled pair of the radiation fit (R² >= 0.995 on K(t) and B(ω) required, salacia.hull.RADIATION_R2_MIN)", lo=2, hi=20)
+    radiation_max_order: int = param(10, "-", "largest state-space order per coupled pair of the radiation fit (R² >= 0.995 on K(t) and B(ω) required, salacia.hull.model.RADIATION_R2_MIN)", lo=2, hi=20)
     hydrostatics: str = param("linear", "-", "heave, roll and pitch restoring: linear (thesis, K_h at the initial draught) or wetted_box (buoyancy and metacentric restoring of the instantaneous wetted box: the buoyancy falls to zero as the keel leaves the water)", choices=("linear", "wetted_box"))
     draught_sets: int = param(1, "-", "BEM sets of the Cummins hull at draughts from the initial one down to minimumDraught (equal steps), plus an empty set at zero draught: A∞, the radiation memory and the wave excitation interpolated linearly in the current draught T − heave (1: the initial draught only; > 1 needs hydrodynamics = cummins and hydrostatics = wetted_box; each set is one BEM sweep, cached)", lo=1, hi=10)
     minimum_draught: float = param(1.5, "m", "smallest draught of the BEM sets (draughtSets > 1); below it A∞, memory and excitation fall linearly to zero at zero draught (default hull, 1 m panels: at 1.0 m the sway-roll radiation fit misses R² 0.995 at any order)", lo=0.1)
@@ -241,7 +215,7 @@ class LegConfig:
     brace_outer_radius: float = param(0.150, "m", "r1 brace", lo=0.0, lo_open=True)
     brace_inner_radius: float = param(0.115, "m", "r2 brace (0: solid)", lo=0.0)
     buoyancy: str = param("none", "-", "buoyancy of submerged members", choices=("none", "flooded", "sealed"))
-    hydrodynamics: str = param("none", "-", "hydrodynamic loads on the leg: none (thesis) or morison (members: relative-velocity Morison drag and wave inertia, added mass in the mass matrix; spudcan per spudcanHydrodynamics; salacia/leg_hydro.py)", choices=("none", "morison"))
+    hydrodynamics: str = param("none", "-", "hydrodynamic loads on the leg: none (thesis) or morison (members: relative-velocity Morison drag and wave inertia, added mass in the mass matrix; spudcan per spudcanHydrodynamics; salacia/leg/hydro.py)", choices=("none", "morison"))
     chord_drag_coefficient: float = param(1.05, "-", "C_D of the chords (DNV-RP-C205 §6.7.2: 1.05 rough, racks and marine growth; 0.65 smooth)", lo=0.0, hi=5.0)
     chord_inertia_coefficient: float = param(2.0, "-", "C_M = 1 + C_A of the chords (DNV-RP-C205 Table A-1, §6.7.3: C_A = 1 for KC < 3)", lo=1.0, hi=5.0)
     brace_drag_coefficient: float = param(0.65, "-", "C_D of the braces (DNV-RP-C205 §6.7.2: 0.65 smooth, 1.05 rough)", lo=0.0, hi=5.0)
@@ -298,7 +272,7 @@ class SeabedConfig:
     """[seabed]: spudcan-seabed interface (docs/theory/seabed.md)."""
 
     curves: str = param("seabed_curves/medium_dense_sand", "-", "folder with seabedVertical.csv, seabedHorizontal.csv, seabedRotational.csv")
-    model: str = param("virgin", "-", "contact law: virgin (the thesis: virgin soil at every impact), yield_surface (combined V-H-M strain-hardening plasticity, Martin & Houlsby 2001 Model B for clay, Cassidy et al. 2002 Model C for sand; the crater remembered; salacia/seabed_yield.py, docs/seabed-yield-surface.md; examples/extended_physics.ini) or memory (plastic penetration remembered, per-axis lateral springs)", choices=("virgin", "memory", "yield_surface"))
+    model: str = param("virgin", "-", "contact law: virgin (the thesis: virgin soil at every impact), yield_surface (combined V-H-M strain-hardening plasticity, Martin & Houlsby 2001 Model B for clay, Cassidy et al. 2002 Model C for sand; the crater remembered; salacia/seabed/yield_surface.py, docs/seabed-yield-surface.md; examples/extended_physics.ini) or memory (plastic penetration remembered, per-axis lateral springs)", choices=("virgin", "memory", "yield_surface"))
     origin: str = param("touchdown", "-", "horizontal/rotational curves from the touchdown point or the global origin (thesis)", choices=("touchdown", "global"))
     velocity_band: float = param(0.005, "m/s", "regularisation band of the virgin law's velocity switch", lo=0.0, lo_open=True)
     shear_modulus: float = param(20.0e6, "Pa", "soil shear modulus G (elastic stiffness of the yield_surface and memory laws, K_V = 2GD/(1-ν))", lo=0.0, lo_open=True)
@@ -322,7 +296,7 @@ class MachineConfig:
     breakdown_torque_ratio: float = param(2.8, "-", "T_max/T_n", lo=1.0, lo_open=True)
     starting_torque_ratio: float = param(2.3, "-", "T_st/T_n (0: not given)", lo=0.0)
     starting_current_ratio: float = param(7.2, "-", "I_st/I_n (0: not given)", lo=0.0)
-    loss_torque_ratio: float = param(0.02, "-", "iron, friction and windage losses as a shaft loss torque / rated torque, opposing the rotor's rotation (smoothed through zero speed); the data-sheet fit assumes it, so the rated efficiency holds (salacia.machine.estimate_parameters; 0: a lossless shaft)", lo=0.0, hi=0.5, hi_open=True)
+    loss_torque_ratio: float = param(0.02, "-", "iron, friction and windage losses as a shaft loss torque / rated torque, opposing the rotor's rotation (smoothed through zero speed); the data-sheet fit assumes it, so the rated efficiency holds (salacia.drives.machine.estimate_parameters; 0: a lossless shaft)", lo=0.0, hi=0.5, hi_open=True)
 
 
 @dataclass(frozen=True)
@@ -332,7 +306,7 @@ class InverterConfig:
     dc_voltage: float = param(560.0, "V", "DC-link voltage v_DC: the ideal source's voltage (dcLink = ideal) or the diode front end's no-load DC voltage V_0 (dcLink = chopper)", lo=0.0, lo_open=True)
     modulation: str = param("sinusoidal", "-", "V/Hz output: ideal sine (thesis) or sine-triangle carrier PWM", choices=("sinusoidal", "pwm"))
     carrier_frequency: float = param(5000.0, "Hz", "PWM carrier frequency", lo=1.0)
-    dc_link: str = param("ideal", "-", "the inverters' shared DC bus: ideal (thesis: a stiff source that takes the regenerated energy back) or chopper (diode front end, capacitor bank and brake chopper: the regenerated energy charges the bus and is burnt in the brake resistor; salacia/dclink.py)", choices=("ideal", "chopper"))
+    dc_link: str = param("ideal", "-", "the inverters' shared DC bus: ideal (thesis: a stiff source that takes the regenerated energy back) or chopper (diode front end, capacitor bank and brake chopper: the regenerated energy charges the bus and is burnt in the brake resistor; salacia/drives/dclink.py)", choices=("ideal", "chopper"))
     dc_capacitance_per_machine: float = param(2.0e-3, "F", "dcLink = chopper: bus capacitance per machine (the bus has every inverter's bank)", lo=0.0, hi=1.0, lo_open=True)
     supply_droop_ratio: float = param(0.03, "-", "dcLink = chopper: DC voltage drop of the diode front end at the machines' rated input power / dcVoltage (sets its DC-side resistance)", lo=0.0, hi=0.5, lo_open=True, hi_open=True)
     chopper_on_voltage: float = param(650.0, "V", "dcLink = chopper: bus voltage at which the brake chopper connects its resistor", lo=0.0, lo_open=True)
@@ -349,7 +323,7 @@ class ControlConfig:
     levelling_gain: float = param(0.0, "1/s", "levelling loop on top of the strategy (0: off): each leg's speed setpoint is corrected by -gain x (hull height at the leg - mean over the legs), |correction| <= |legHandlingVelocity|; needs >= 2 legs and a strategy with one loop per leg or finer", lo=0.0, hi=10.0)
     levelling_filter_time: float = param(30.0, "s", "time constant of the levelling loop's first-order inclinometer filter on the hull's roll and pitch (0: unfiltered, the loop then follows the waves)", lo=0.0, hi=1000.0)
     sampling_frequency: float = param(25000.0, "Hz", "controller sampling frequency f_s (zero-order hold)", lo=1.0, hi=1e6)
-    speed_kp: float = param(0.0, "N m s/rad", "speed PI proportional gain at the rotor (0: tuned default, see control.py)", lo=0.0)
+    speed_kp: float = param(0.0, "N m s/rad", "speed PI proportional gain at the rotor (0: tuned default, see salacia/drives/control/controllers.py)", lo=0.0)
     speed_ki: float = param(0.0, "N m/rad", "speed PI integral gain at the rotor (0: tuned default)", lo=0.0)
     torque_limit_ratio: float = param(2.0, "-", "torque setpoint limit / rated torque (dtc)", lo=0.0, lo_open=True)
     current_limit_ratio: float = param(2.0, "-", "stator current limit / rated peak current √2·ratedCurrent: the torque limit (dtc) and the slip clamp (vhz_closed) are at most the steady-state torque and slip at this current and the flux reference (vhz_open has no current feedback)", lo=0.0, lo_open=True, hi=100.0)
@@ -358,15 +332,15 @@ class ControlConfig:
     torque_band_ratio: float = param(0.05, "-", "torque hysteresis band / rated torque (dtc)", lo=0.0, lo_open=True, hi=1.0)
     vhz_boost_ratio: float = param(0.02, "-", "V/Hz low-speed voltage boost / rated voltage", lo=0.0, hi=0.5)
     slip_limit_ratio: float = param(0.9, "-", "vhz_closed slip clamp / breakdown slip", lo=0.0, lo_open=True, hi=1.0)
-    speed_bandwidth: float = param(2.0, "Hz", "speed-loop bandwidth of the tuned default gains (double pole at -2π·f on the rotor inertia, see control.py)", lo=0.0, lo_open=True, hi=1000.0)
+    speed_bandwidth: float = param(2.0, "Hz", "speed-loop bandwidth of the tuned default gains (double pole at -2π·f on the rotor inertia, see salacia/drives/control/controllers.py)", lo=0.0, lo_open=True, hi=1000.0)
     flux_estimator_crossover: float = param(2.0, "Hz", "dtc stator-flux estimator: current model below, voltage model above this frequency", lo=0.0, lo_open=True, hi=1000.0)
 
 
 @dataclass(frozen=True)
 class ProtectionConfig:
-    """[protection]: drive trips checked at every output sample (salacia.protection)."""
+    """[protection]: drive trips checked at every output sample (salacia.drives.protection)."""
 
-    overcurrent_ratio: float = param(5.0, "-", "trip when a machine's stator current peak (space-vector magnitude) exceeds this × the rated peak √2·ratedCurrent (5: 693 A, between the current at breakdown slip 518 A and at locked rotor 765 A; salacia.protection)", lo=0.0, lo_open=True, hi=100.0)
+    overcurrent_ratio: float = param(5.0, "-", "trip when a machine's stator current peak (space-vector magnitude) exceeds this × the rated peak √2·ratedCurrent (5: 693 A, between the current at breakdown slip 518 A and at locked rotor 765 A; salacia.drives.protection)", lo=0.0, lo_open=True, hi=100.0)
     overspeed_ratio: float = param(1.5, "-", "trip when a rotor's |speed| exceeds this × the synchronous speed 4π·ratedFrequency/poles", lo=0.0, lo_open=True, hi=100.0)
     overtorque_ratio: float = param(1.2, "-", "trip when a machine's |electromagnetic torque| exceeds this × its breakdown torque at rated voltage and frequency", lo=0.0, lo_open=True, hi=100.0)
     jack_house_check: bool = param(True, "-", "stop when a pinion or guide contact leaves the chords' rack (rack end reached, leg out of the jack house)")
@@ -375,7 +349,7 @@ class ProtectionConfig:
 
 @dataclass(frozen=True)
 class VesselConfig:
-    """[vessel]: the legs on the hull (issue 14): positions, per-leg soil and seabed height."""
+    """[vessel]: the legs on the hull: positions, per-leg soil and seabed height."""
 
     leg_x: tuple = param((0.0,), "m", "x of every leg's axis from the hull centroid (along the length), comma-separated, one per leg (the thesis: one leg at 0)")
     leg_y: tuple = param((0.0,), "m", "y of every leg's axis from the hull centroid (across), one per leg")
@@ -447,15 +421,6 @@ class Config:
 # --------------------------------------------------------------------------- parsing
 
 
-def format_value(value) -> str:
-    """A value as config.ini writes it (booleans true/false, lists and windows comma-separated)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, tuple):
-        if value and isinstance(value[0], tuple):
-            return ", ".join(f"{format_value(a)}-{format_value(b)}" for a, b in value)
-        return ", ".join(format_value(v) for v in value)
-    return str(value)
 
 
 _TRUE = {"true", "yes", "on", "1"}
@@ -504,7 +469,7 @@ def _parse_value(cls_field, text: str):
             if cls_field.metadata.get("kind") == "windows":
                 raise ValueError("expected time windows 't0-t1' separated by commas, t0, t1 >= 0") from None
             raise ValueError("expected comma-separated numbers") from None
-        # nan/inf parse as floats but no length, height or time is one (issue 16)
+        # nan/inf parse as floats but no length, height or time is one
         for i, item in enumerate(value, start=1):
             numbers = item if isinstance(item, tuple) else (item,)
             if not all(math.isfinite(x) for x in numbers):
@@ -538,7 +503,6 @@ def _cross_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, A
     pairs set by overrides) picks which of the keys of a relation a problem names.  The
     warnings found on the way are issued at the end, not printed when there are problems."""
     p = []
-    notes = []  # (message, warning category)
     leg = cfg.leg
     if leg.chord_inner_radius >= leg.chord_outer_radius:
         p.append(("leg", "chordInnerRadius", leg.chord_inner_radius,
@@ -562,8 +526,6 @@ def _cross_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, A
                   f"jack house spans more than the leg length {leg_length:g} m"))
     if cfg.machine.poles % 2:
         p.append(("machine", "poles", cfg.machine.poles, "must be even"))
-    else:
-        p.extend(_machine_checks(cfg, overridden))
     ctl = cfg.control
     if ctl.strategy == "single_inverter" and ctl.law == "dtc":
         p.append(("control", "strategy", ctl.strategy,
@@ -576,7 +538,7 @@ def _cross_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, A
     if cfg.inverter.modulation == "pwm" and ctl.law != "dtc":
         p.append(("inverter", "modulation", cfg.inverter.modulation,
                   "carrier PWM of the V/Hz output is not yet coupled into the time integration "
-                  "(salacia.inverter.pwm_segments exists); allowed here: sinusoidal"))
+                  "(salacia.drives.inverter.pwm_segments exists); allowed here: sinusoidal"))
     inv = cfg.inverter
     if inv.dc_link == "chopper" and not inv.chopper_on_voltage < cfg.protection.dc_overvoltage:
         p.append(("protection", "dcOvervoltage", cfg.protection.dc_overvoltage,
@@ -585,23 +547,11 @@ def _cross_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, A
         p.append(("inverter", "chopperOffVoltage", inv.chopper_off_voltage,
                   f"allowed: between dcVoltage {inv.dc_voltage:g} V and chopperOnVoltage {inv.chopper_on_voltage:g} V "
                   "(the chopper must not burn the supply's energy at no load)"))
-    hull, sea = cfg.hull, cfg.sea
-    draught = _draught(cfg)
-    if draught is None:
-        pass  # the leg itself is invalid (listed above): no draught to check
-    elif draught >= hull.height:
-        p.append(("hull", "mass", hull.mass,
-                  f"hull sinks: draught {draught:.2f} m >= height {hull.height} m"))
-    elif draught >= sea.water_depth:
-        p.append(("sea", "waterDepth", sea.water_depth, f"shallower than the draught {draught:.2f} m"))
-    if hull.draught_sets > 1:
-        if hull.hydrodynamics != "cummins" or hull.hydrostatics != "wetted_box":
-            p.append(("hull", "draughtSets", hull.draught_sets,
-                      "draught-dependent hydrodynamics need hydrodynamics = cummins and hydrostatics = wetted_box "
-                      f"(here {hull.hydrodynamics}, {hull.hydrostatics})"))
-        elif draught is not None and not hull.minimum_draught < draught:
-            p.append(("hull", "minimumDraught", hull.minimum_draught,
-                      f"allowed: below the initial draught {draught:.3f} m"))
+    hull = cfg.hull
+    if hull.draught_sets > 1 and (hull.hydrodynamics != "cummins" or hull.hydrostatics != "wetted_box"):
+        p.append(("hull", "draughtSets", hull.draught_sets,
+                  "draught-dependent hydrodynamics need hydrodynamics = cummins and hydrostatics = wetted_box "
+                  f"(here {hull.hydrodynamics}, {hull.hydrostatics})"))
     if not cfg.seabed.curves.strip():
         p.append(("seabed", "curves", cfg.seabed.curves,
                   "required: a folder holding seabedVertical.csv, seabedHorizontal.csv and "
@@ -610,38 +560,18 @@ def _cross_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, A
         if t1 <= t0:
             p.append(("output", "fullRateWindows", f"{t0}-{t1}", "each window needs t1 > t0"))
     p.extend(_output_checks(cfg))
-    if draught is not None and draught < min(hull.height, sea.water_depth):
-        p.extend(_bem_input_checks(cfg, overridden))
-    p.extend(_sea_checks(cfg, notes))
     p.extend(_vessel_checks(cfg))
-    _issue_warnings(notes, refused=bool(p))
     return p
 
 
-def _pick(section: str, candidates, default: str, overridden) -> str:
-    """The key of ``candidates`` an override set, else ``default``: a relation between keys
-    is refused under the key the user changed."""
-    return next((key for key in candidates if (section, key) in overridden), default)
 
 
-def _down(x: float) -> str:
-    """``x`` to 4 significant digits, rounded down (an upper bound stated as allowed)."""
-    if not (math.isfinite(x) and x > 0.0):
-        return f"{x:g}"
-    scale = 10.0 ** (math.floor(math.log10(x)) - 3)
-    return f"{math.floor(x / scale * (1 + 1e-12)) * scale:.6g}"
 
 
-def _up(x: float) -> str:
-    """``x`` to 4 significant digits, rounded up (a lower bound stated as allowed)."""
-    if not (math.isfinite(x) and x > 0.0):
-        return f"{x:g}"
-    scale = 10.0 ** (math.floor(math.log10(x)) - 3)
-    return f"{math.ceil(x / scale * (1 - 1e-12)) * scale:.6g}"
 
 
 def _output_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
-    """[output]: a folder to write in (the rate against f_s: `_output_rate_problem`)."""
+    """[output]: a folder to write in (the rate against f_s: `output_rate_problem`)."""
     p = []
     out = cfg.output
     if not out.directory.strip():
@@ -651,7 +581,7 @@ def _output_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
     return p
 
 
-def _output_rate_problem(cfg: Config) -> tuple[str, str, Any, str] | None:
+def output_rate_problem(cfg: Config) -> tuple[str, str, Any, str] | None:
     """``[output] rate`` above the controller sampling frequency f_s: an output sample is taken
     at a controller sample (every round(f_s/rate) samples), so results.nc would get f_s."""
     out, f_s = cfg.output, cfg.control.sampling_frequency
@@ -662,160 +592,10 @@ def _output_rate_problem(cfg: Config) -> tuple[str, str, Any, str] | None:
             f"results.nc can be written (one sample per controller sample); allowed (0, {f_s:g}] Hz")
 
 
-def _machine_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, Any, str]]:
-    """[machine]: a data sheet that fits a single-cage machine (`salacia.machine`).
-
-    In order, each refusal stating the range of its key that fits the other data:
-
-    1. the rated input power from the electrical data, √3 V_n I_n cos φ_n, and from the
-       shaft power, P_n/η_n, agree within `salacia.machine.INPUT_POWER_TOLERANCE` (5 %);
-    2. the rated speed lies below the synchronous speed n_s = 120 f/p with a rated slip
-       s_n = 1 − n_n/n_s whose losses the efficiency covers: η_n < `salacia.machine.
-       efficiency_limit` = 1 / ((1 + ρ)/(1 − s_n) + P_cu,s,min/P_n) (the rotor copper loss
-       s_n P_ag, the shaft loss torque ρ T_n and at least `STATOR_RESISTANCE_MIN_PU` of stator
-       copper loss);
-    3. the least-squares fit gives a physical circuit that reproduces the sheet
-       (`salacia.machine.estimate_parameters`, `DataSheetError`).
-    """
-    from salacia import machine as machine_model
-
-    mc = cfg.machine
-    p_n, v_n, i_n, cos_phi, eta = (mc.rated_power, mc.rated_voltage, mc.rated_current, mc.power_factor,
-                                   mc.efficiency)
-    rho, f_e, poles, n_n = mc.loss_torque_ratio, mc.rated_frequency, mc.poles, mc.rated_speed
-    tol = machine_model.INPUT_POWER_TOLERANCE
-    s_in = math.sqrt(3.0) * v_n * i_n  # rated apparent input [VA]
-    p_in_el, p_in_eta = s_in * cos_phi, p_n / eta  # rated input power two ways [W]
-    eta_el = p_n / p_in_el
-    stator_loss_ratio = machine_model.STATOR_RESISTANCE_MIN_PU * s_in / p_n  # P_cu,s,min / P_n
-
-    def slip(n_poles: int) -> float:
-        return 1.0 - n_n * n_poles / (120.0 * f_e)  # eq. 4.1
-
-    def eta_limit(n_poles: int) -> float:
-        return machine_model.efficiency_limit(slip(n_poles), rho, stator_loss_ratio)
-
-    s_n, n_sync, eta_max = slip(poles), 120.0 * f_e / poles, eta_limit(poles)
-    eta_lo, eta_hi = eta_el / (1.0 + tol), min(eta_el / (1.0 - tol), 1.0)
-    if eta_max > 0.0:
-        eta_hi = min(eta_hi, eta_max)
-    efficiency_range = (f"[{_up(eta_lo)}, {_down(eta_hi)}{')' if eta_hi == eta_max else ']'}" if eta_hi > eta_lo
-                        else "none")
-    # 1. the two rated input powers
-    mismatch = p_in_eta / p_in_el - 1.0
-    if abs(mismatch) > tol:
-        key = _pick("machine", ("ratedPower", "ratedCurrent", "ratedVoltage", "powerFactor", "efficiency"),
-                    "efficiency" if eta_hi > eta_lo else "ratedPower", overridden)
-        lo, hi = 1.0 / (1.0 + tol), 1.0 / (1.0 - tol)
-        allowed = {
-            "ratedPower": f"[{_up(eta * p_in_el * (1.0 - tol))}, {_down(eta * p_in_el * (1.0 + tol))}] W",
-            "ratedCurrent": f"[{_up(p_in_eta / (math.sqrt(3.0) * v_n * cos_phi) * lo)}, "
-                            f"{_down(p_in_eta / (math.sqrt(3.0) * v_n * cos_phi) * hi)}] A",
-            "ratedVoltage": f"[{_up(p_in_eta / (math.sqrt(3.0) * i_n * cos_phi) * lo)}, "
-                            f"{_down(p_in_eta / (math.sqrt(3.0) * i_n * cos_phi) * hi)}] V",
-            "powerFactor": (f"[{_up(p_in_eta / s_in * lo)}, {_down(min(1.0, p_in_eta / s_in * hi))}]"
-                            if p_in_eta / s_in * lo < 1.0 else "none (the current and voltage are too small)"),
-            "efficiency": efficiency_range,
-        }[key]
-        return [("machine", key, getattr(mc, _field_name(key)),
-                 f"the rated input power from the electrical data √3 V_n I_n cos φ_n = {p_in_el / 1e3:.4g} kW and "
-                 f"from the shaft power P_n/η_n = {p_in_eta / 1e3:.4g} kW differ by {100.0 * mismatch:+.1f} %: more "
-                 f"than ±{100.0 * tol:g} % (the IEC 60034-1 tolerances of η and cos φ, "
-                 f"salacia.machine.INPUT_POWER_TOLERANCE); allowed {key} {allowed} with the other rated data")]
-    # 2. the rated speed below the synchronous speed, with a slip the efficiency covers
-    if not eta < eta_max:
-        alternatives = [q for q in range(2, 66, 2) if q != poles and eta < eta_limit(q)]
-        x = 1.0 / eta - stator_loss_ratio
-        s_max = 1.0 - (1.0 + rho) / x if x > 1.0 + rho else 0.0  # η < efficiency_limit(s) ⇔ s < s_max
-        if s_n <= 0.0:
-            reason = (f"ratedSpeed {n_n:g} rpm is at or above the synchronous speed n_s = 120 f/p = {n_sync:g} rpm "
-                      f"(ratedFrequency {f_e:g} Hz, poles {poles}): an induction machine motors below it (rated "
-                      f"slip s_n = 1 − n_n/n_s = {s_n:.4g}, must be > 0)")
-        else:
-            reason = (f"the rated slip s_n = 1 − n_n/n_s = {s_n:.4g} (ratedSpeed {n_n:g} rpm, synchronous "
-                      f"{n_sync:g} rpm) loses s_n/(1 − s_n) P_n in the rotor; with the shaft loss torque "
-                      f"lossTorqueRatio {rho:g} T_n and a stator copper loss of at least "
-                      f"{100.0 * machine_model.STATOR_RESISTANCE_MIN_PU:g} % of √3 V_n I_n the efficiency is below "
-                      f"1/((1 + ρ)/(1 − s_n) + P_cu,s/P_n) = {eta_max:.4f} (salacia.machine.efficiency_limit), "
-                      f"not {eta:g}")
-        speeds = (f"({_up(n_sync * (1.0 - s_max))}, {_down(n_sync)}) rpm" if s_max > 0.0 else
-                  "none at this efficiency")
-        key = _pick("machine", ("poles", "ratedSpeed", "ratedFrequency", "efficiency", "lossTorqueRatio"),
-                    "poles" if alternatives else ("ratedSpeed" if s_n <= 0.0 else "efficiency"), overridden)
-        allowed = {
-            "poles": (f"poles = {', '.join(map(str, alternatives))} for ratedSpeed {n_n:g} rpm at {f_e:g} Hz"
-                      if alternatives else f"none for ratedSpeed {n_n:g} rpm at {f_e:g} Hz"),
-            "ratedSpeed": f"ratedSpeed {speeds}",
-            "ratedFrequency": (f"ratedFrequency ({_up(n_n * poles / 120.0)}, "
-                               f"{_down(n_n * poles / 120.0 / (1.0 - s_max))}) Hz" if s_max > 0.0
-                               else "none at this efficiency"),
-            "efficiency": f"efficiency {efficiency_range}",
-            "lossTorqueRatio": (f"lossTorqueRatio [0, {_down((1.0 - s_n) * x - 1.0)})"
-                                if 0.0 < s_n < 1.0 and (1.0 - s_n) * x > 1.0 else "none at this slip and efficiency"),
-        }
-        also = "" if key == "ratedSpeed" or s_max <= 0.0 else f", or ratedSpeed {speeds}"
-        return [("machine", key, getattr(mc, _field_name(key)), f"{reason}; allowed {allowed[key]}{also}")]
-    # 3. the fitted circuit
-    try:
-        machine_model.MachineParameters.from_config(cfg)
-    except machine_model.DataSheetError as exc:
-        # the key the fit blames, or one the user changed (each rated quantity shapes the fit)
-        key = _pick("machine", ("breakdownTorqueRatio", "powerFactor", "efficiency", "ratedCurrent", "ratedSpeed",
-                                "ratedPower", "ratedVoltage", "lossTorqueRatio", "startingTorqueRatio",
-                                "startingCurrentRatio"),
-                    "ratedSpeed" if exc.field == "rated_speed_rpm" else snake_to_camel(exc.field), overridden)
-        return [("machine", key, getattr(mc, _field_name(key)),
-                 f"the data sheet fits no single-cage machine: {exc.message}")]
-    except (ValueError, ArithmeticError, RuntimeError) as exc:
-        return [("machine", "", None, f"the data sheet cannot be fitted: {exc}")]
-    return []
 
 
-def _field_name(camel: str) -> str:
-    """camelCase key → snake_case field name."""
-    return re.sub(r"([A-Z])", lambda m: "_" + m.group(1).lower(), camel)
 
 
-def _bem_input_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, Any, str]]:
-    """The hull BEM's inputs that Capytaine refuses or fails on, before meshing.
-
-    * ``[hull] panelSize`` at most the hull's length and width (`salacia.hull.box_hydrodynamics`).
-    * The frequencies solved in finite depth d: the regular wave's 2π/wavePeriod (every sea
-      model: the frequency-domain terms) and, with hydrodynamics = cummins, the grid's
-      radiationOmegaMin, each with K d >= `salacia.hull.BEM_MIN_KD` (K from the linear
-      dispersion ω² = g K tanh K d): below it Capytaine's finite-depth Green function has
-      no Prony decomposition and the solve fails.
-    """
-    from salacia import hull as hull_model
-
-    p = []
-    hc, sea = cfg.hull, cfg.sea
-    if hc.panel_size > min(hc.length, hc.width):
-        p.append(("hull", "panelSize", hc.panel_size,
-                  f"larger than the hull ({hc.length:g} m x {hc.width:g} m): allowed [0.05, "
-                  f"{min(hc.length, hc.width, 10.0):g}] m"))
-    d, g = sea.water_depth, sea.gravity
-    kd_min = hull_model.BEM_MIN_KD
-    omega_lo = hull_model.bem_lowest_omega(d, g)
-    why = (f"below K d = {kd_min:g} Capytaine's finite-depth Green function fails (no Prony decomposition; "
-           f"salacia.hull.BEM_MIN_KD)")
-    omega = 2.0 * math.pi / sea.wave_period
-    kd = hull_model.bem_kd(omega, d, g)
-    if kd < kd_min:
-        key = _pick("sea", ("wavePeriod", "waterDepth"), "wavePeriod", overridden)
-        allowed = (f"allowed (0, {_down(2.0 * math.pi / omega_lo)}) s in waterDepth {d:g} m" if key == "wavePeriod"
-                   else f"allowed waterDepth >= {_up(hull_model.bem_shallowest_depth(omega, g))} m at wavePeriod "
-                        f"{sea.wave_period:g} s")
-        p.append(("sea", key, getattr(sea, _field_name(key)),
-                  f"the hull BEM solves the regular wave's ω = 2π/wavePeriod = {omega:.4g} rad/s (every sea model): "
-                  f"K d = {kd:.3g} in waterDepth {d:g} m; {why}; {allowed}"))
-    if hc.hydrodynamics == "cummins":
-        kd = hull_model.bem_kd(hc.radiation_omega_min, d, g)
-        if kd < kd_min:
-            p.append(("hull", "radiationOmegaMin", hc.radiation_omega_min,
-                      f"the Cummins BEM grid's lowest frequency gives K d = {kd:.3g} in waterDepth {d:g} m; {why}; "
-                      f"allowed [{_up(max(omega_lo, 0.01))}, 1] rad/s here"))
-    return p
 
 
 #: most legs a vessel may have (six-legged WTIVs exist; more is a typo)
@@ -859,166 +639,13 @@ def _vessel_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
     return p
 
 
-# Sea models each hull radiation model can be coupled to: the frequency-domain constants
-# hold for one steady regular wave only; the Cummins equation for any sea.
-HULL_COUPLED_SEA_MODELS = {"frequency": ("regular",), "cummins": ("regular", "jonswap", "spectrum")}
-
-_SEA_ENERGY_CAPTURE = 0.99  # warn when [omegaMin, omegaMax] holds less of m0 than this
 
 
-def _sea_checks(cfg: Config, notes: list | None = None) -> list[tuple[str, str, Any, str]]:
-    """[sea] checks of the irregular-sea keys (docs/sea-states.md).
-
-    Errors: peakEnhancement in (0, 1); omegaMin >= omegaMax; for ``model = spectrum`` a
-    missing or malformed spectrumFile (`salacia.sea.read_spectrum_file`: two numeric
-    columns, ω strictly increasing, S >= 0 finite, >= 2 rows; the message names the file
-    and line) or one without energy in [omegaMin, omegaMax]; an irregular sea without
-    ``[hull] hydrodynamics = cummins``; omegaMin below the hull's BEM grid
-    (radiationOmegaMin); a JONSWAP ω_p outside the band or the grid.  Components above
-    radiationOmegaMax excite the legs but not the hull (`salacia.hull.ExcitationTable`).  Warnings
-    (`salacia.sea.SeaDiscretisationWarning`): the record repeats within the duration
-    (2π/Δω < duration, Δω = (omegaMax − omegaMin)/nComponents), or the band holds < 99 %
-    of the spectrum's m0; appended to ``notes`` as ``(message, category)`` (issued at once
-    when ``notes`` is None).
-    """
-    p = []
-    sea = cfg.sea
-    own_notes = notes is None
-    notes = [] if own_notes else notes
-    if 0.0 < sea.peak_enhancement < 1.0:
-        p.append(("sea", "peakEnhancement", sea.peak_enhancement,
-                  "JONSWAP γ must be >= 1 (1: Pierson-Moskowitz), or 0 for the DNV-RP-C205 rule"))
-    if sea.omega_min >= sea.omega_max:
-        p.append(("sea", "omegaMin", sea.omega_min, f"must be below omegaMax = {sea.omega_max} rad/s"))
-    if sea.model == "regular":
-        return p
-    import numpy as np
-
-    from salacia import sea as sea_model
-
-    captured = None
-    if sea.model == "spectrum":
-        if not sea.spectrum_file.strip():
-            p.append(("sea", "spectrumFile", sea.spectrum_file, "required for model = spectrum"))
-        else:
-            try:
-                omega, density = sea_model.read_spectrum_file(sea_model.resolve_spectrum_path(sea.spectrum_file))
-            except ValueError as exc:
-                p.append(("sea", "spectrumFile", sea.spectrum_file, str(exc)))
-            else:
-                total = float(np.trapezoid(density, omega))
-                band = np.linspace(sea.omega_min, sea.omega_max, 4001)
-                inside = float(np.trapezoid(np.interp(band, omega, density, left=0.0, right=0.0), band))
-                if total <= 0.0 or inside <= 0.0:
-                    p.append(("sea", "spectrumFile", sea.spectrum_file,
-                              f"no energy between omegaMin = {sea.omega_min} and omegaMax = {sea.omega_max} rad/s "
-                              f"(table {omega[0]:g}-{omega[-1]:g} rad/s)"))
-                elif sea.omega_min < sea.omega_max:
-                    captured = inside / total
-    elif sea.omega_min < sea.omega_max and sea.significant_wave_height > 0.0:
-        from scipy.integrate import quad
-
-        gamma = None if sea.peak_enhancement == 0.0 else max(sea.peak_enhancement, 1.0)
-        omega_p = 2.0 * math.pi / sea.peak_period
-        inside = quad(lambda w: sea_model.jonswap(w, sea.significant_wave_height, sea.peak_period, gamma),
-                      sea.omega_min, sea.omega_max, points=[omega_p] if sea.omega_min < omega_p < sea.omega_max else None,
-                      limit=200)[0]
-        captured = inside / (sea.significant_wave_height ** 2 / 16.0)
-    if sea.omega_min < sea.omega_max:
-        repeat = 2.0 * math.pi * sea.n_components / (sea.omega_max - sea.omega_min)
-        if repeat < cfg.simulation.duration:
-            needed = math.ceil(cfg.simulation.duration * (sea.omega_max - sea.omega_min) / (2.0 * math.pi))
-            notes.append((f"[sea] nComponents = {sea.n_components} over omegaMin-omegaMax = {sea.omega_min}-"
-                          f"{sea.omega_max} rad/s: the record repeats after 2π/Δω = {repeat:.0f} s, within "
-                          f"[simulation] duration = {cfg.simulation.duration:g} s; use nComponents >= {needed}",
-                          sea_model.SeaDiscretisationWarning))
-    if captured is not None and captured < _SEA_ENERGY_CAPTURE:
-        notes.append((f"[sea] omegaMin-omegaMax = {sea.omega_min}-{sea.omega_max} rad/s holds "
-                      f"{100.0 * captured:.1f} % of the spectrum's m0 (Hs {100.0 * (math.sqrt(captured) - 1.0):+.1f} %); "
-                      f"widen the band", sea_model.SeaDiscretisationWarning))
-    if sea.model not in HULL_COUPLED_SEA_MODELS[cfg.hull.hydrodynamics]:
-        p.append(("sea", "model", sea.model,
-                  f"an irregular sea needs [hull] hydrodynamics = cummins (now {cfg.hull.hydrodynamics}: added mass "
-                  f"and damping at one frequency hold for one regular wave only)"))
-    hc = cfg.hull
-    if sea.omega_min < hc.radiation_omega_min:
-        p.append(("sea", "omegaMin", sea.omega_min,
-                  f"below the hull's BEM grid: allowed [[hull] radiationOmegaMin = {hc.radiation_omega_min} "
-                  f"rad/s, omegaMax)"))
-    if sea.model == "jonswap":
-        omega_p = 2.0 * math.pi / sea.peak_period
-        lo, hi = max(sea.omega_min, hc.radiation_omega_min), min(sea.omega_max, hc.radiation_omega_max)
-        if not (lo < omega_p < hi):
-            p.append(("sea", "peakPeriod", sea.peak_period,
-                      f"ω_p = 2π/Tp = {omega_p:.3f} rad/s outside the sea's band and the hull's BEM grid "
-                      f"({lo:g}-{hi:g} rad/s): allowed {2.0 * math.pi / hi:.3f}-{2.0 * math.pi / lo:.3f} s"))
-    if own_notes:
-        _issue_warnings(notes, refused=bool(p))
-    return p
 
 
-#: V/Hz: controller samples per period of the rated electrical frequency (the command's
-#: frequency and amplitude are updated at f_s; 20 keeps its update within 1/20 period)
-VHZ_SAMPLES_PER_PERIOD = 20.0
 
 
-def drive_problems(cfg: Config) -> list[tuple[str, str, Any, str]]:
-    """Checks of a run whose machines are driven by the controller (not a braked run).
 
-    * ``[control] samplingFrequency`` against the machine's electrical time constants.
-      DTC applies one inverter voltage vector per sample: with an active vector
-      (|u| = 2/3 v_DC) the stator current moves by about (2/3 v_DC) T_s / (σ L_s) in one
-      sample (σ L_s the transient inductance, σ = 1 − L_m²/(L_s L_r)).  Keeping that step
-      within the rated peak current √2 I_n needs f_s >= (2/3 v_DC) / (σ L_s √2 I_n): 2.0 kHz
-      for the default machine (σ L_s = 1.33 mH, √2 I_n = 138.6 A, v_DC = 560 V).  Measured
-      (default case, 1 s of lowering): peak current 86 A at 25 kHz, 200 A at 2 kHz, 351 A
-      at 1 kHz (2.5 × the rated peak), at 100 Hz 2 700 A and 13.7 × the breakdown torque.
-      The weaker bound f_s >= 10/τ'_s (τ'_s = σ L_s/R_s = 23.8 ms, 421 Hz) would let 1 kHz
-      through.  V/Hz updates a rotating sinusoid's frequency and amplitude once per sample:
-      f_s >= 20 × ratedFrequency (1 kHz at 50 Hz).
-    * ``[simulation] legHandlingVelocity`` against what the drive can do at rated speed
-      (no field weakening): v_max = r_p ω_n / n_g = 0.0167 m/s for the default drive
-      (r_p 0.35 m, ω_n = 1480 rpm = 155.0 rad/s, n_g 3250).
-
-    Returns ``(section, key, value, message)`` problems (`check_run` raises them).
-    """
-    from salacia.machine import MachineParameters
-
-    p = []
-    ctl, mc = cfg.control, cfg.machine
-    try:
-        mp = MachineParameters.from_config(cfg)
-    except (ValueError, RuntimeError, ArithmeticError):
-        mp = None  # the data sheet cannot be fitted: refused by the load's checks (_machine_checks)
-    f_s = ctl.sampling_frequency
-    if ctl.law == "dtc" and mp is not None:
-        sigma_ls = (1.0 - mp.L_m ** 2 / (mp.L_s * mp.L_r)) * mp.L_s
-        u_active = 2.0 / 3.0 * cfg.inverter.dc_voltage
-        i_peak = math.sqrt(2.0) * mc.rated_current
-        f_min = u_active / (sigma_ls * i_peak)
-        if f_s < f_min:
-            p.append(("control", "samplingFrequency", f_s,
-                      f"too low for DTC on this machine: one sample of an active voltage vector "
-                      f"(2/3 v_DC = {u_active:.0f} V) moves the stator current by (2/3 v_DC)/(σ L_s f_s) "
-                      f"= {u_active / (sigma_ls * f_s):.4g} A; within the rated peak √2 I_n = {i_peak:.1f} A "
-                      f"needs f_s >= {math.ceil(f_min):d} Hz (σ L_s = {1e3 * sigma_ls:.3g} mH, "
-                      f"τ'_s = σ L_s/R_s = {1e3 * sigma_ls / mp.R_s:.3g} ms)"))
-    elif ctl.law in ("vhz_open", "vhz_closed"):
-        f_min = VHZ_SAMPLES_PER_PERIOD * mc.rated_frequency
-        if f_s < f_min:
-            p.append(("control", "samplingFrequency", f_s,
-                      f"too low for V/Hz: needs f_s >= {VHZ_SAMPLES_PER_PERIOD:g} × ratedFrequency = "
-                      f"{f_min:g} Hz ({VHZ_SAMPLES_PER_PERIOD:g} samples per electrical period)"))
-    jk = cfg.jacking
-    omega_n = mc.rated_speed * 2.0 * math.pi / 60.0
-    v_max = jk.pitch_radius * omega_n / jk.gear_ratio
-    v = cfg.simulation.leg_handling_velocity
-    if abs(v) > v_max:
-        p.append(("simulation", "legHandlingVelocity", v,
-                  f"more than the drive can do at rated speed: v_max = r_p ω_n / n_g = "
-                  f"{jk.pitch_radius:g} m × {omega_n:.1f} rad/s / {jk.gear_ratio:g} = {v_max:.4g} m/s "
-                  f"(no field weakening); allowed |v| <= {v_max:.4g} m/s"))
-    return p
 
 
 #: [simulation] minStep at most this fraction of the shortest time scale the integrator
@@ -1028,7 +655,7 @@ def drive_problems(cfg: Config) -> list[tuple[str, str, Any, str]]:
 MIN_STEP_FRACTION = 0.01
 
 
-def _min_step_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
+def min_step_problems(cfg: Config) -> list[tuple[str, str, Any, str]]:
     """``[simulation] minStep`` against the model's own time scales (`MIN_STEP_FRACTION`): the
     controller period 1/f_s and, on the fast path with a modal cutoff, the period of the
     highest retained leg mode (at most ``modalCutoffFrequency``, so its period is at least
@@ -1049,175 +676,8 @@ def _min_step_checks(cfg: Config) -> list[tuple[str, str, Any, str]]:
     return []
 
 
-def _breaking_wave_checks(cfg: Config, overridden=frozenset()) -> list[tuple[str, str, Any, str]]:
-    """Refuse a sea whose waves break: linear (Airy) waves of permanent form exist only below
-    the Miche (1944) steepness H/L <= 0.142 tanh(K d) (L, K from the linear dispersion) and
-    the depth limit H/d <= 0.78 (McCowan 1894), `salacia.sea.breaking_wave_height`.
-
-    * ``regular``: the wave height H at wavePeriod.
-    * ``jonswap``: the significant wave height Hs at the peak period Tp, against both limits
-      at the wavelength of Tp and against the limiting average steepness of a sea state,
-      S_p = 2π Hs/(g Tp²) <= 1/15 (Tp <= 8 s) ... 1/25 (Tp >= 15 s) (DNV-RP-C205 §3.5.5,
-      `salacia.sea.sea_state_steepness_limit`): waves of the significant height must not
-      break, and the spectrum must describe a sea that exists.
-    * ``spectrum``: Hs = 4√m0 and Tp = 2π/ω at the peak of spectrumFile, as jonswap.
-    """
-    from salacia import sea as sea_model
-
-    sea, sim = cfg.sea, cfg.simulation
-    if not sim.allow_wave_oscillations:
-        return []
-    d, g = sea.water_depth, sea.gravity
-
-    def limit(period: float, depth: float, steepness: bool) -> float:  # highest non-breaking height [m]
-        h = sea_model.breaking_wave_height(period, depth, g)
-        if steepness:
-            h = min(h, sea_model.sea_state_steepness_limit(period) * g * period ** 2 / (2.0 * math.pi))
-        return h
-
-    def least(fits, lo: float, hi: float) -> float | None:  # smallest x in [lo, hi] with fits(x) (monotone)
-        if not fits(hi):
-            return None
-        for _ in range(200):
-            mid = math.sqrt(lo * hi)
-            lo, hi = (lo, mid) if fits(mid) else (mid, hi)
-        return hi
-
-    if sea.model == "regular":
-        height, period, keys, steepness = sea.wave_height, sea.wave_period, ("waveHeight", "wavePeriod"), False
-        what = f"H = {height:g} m at T = {period:g} s"
-    elif sea.model == "jonswap":
-        height, period, steepness = sea.significant_wave_height, sea.peak_period, True
-        keys = ("significantWaveHeight", "peakPeriod")
-        what = f"Hs = {height:g} m at Tp = {period:g} s"
-    else:
-        try:
-            omega, density = sea_model.read_spectrum_file(sea_model.resolve_spectrum_path(sea.spectrum_file))
-        except ValueError:
-            return []  # refused at load (_sea_checks)
-        import numpy as np
-
-        height = 4.0 * math.sqrt(max(float(np.trapezoid(density, omega)), 0.0))
-        period = 2.0 * math.pi / float(omega[int(np.argmax(density))])
-        keys, steepness = ("spectrumFile", "spectrumFile"), True
-        what = f"Hs = 4√m0 = {height:.3g} m at Tp = {period:.3g} s of spectrumFile"
-    h_max = limit(period, d, steepness)
-    if height <= h_max:
-        return []
-    k = float(sea_model.wave_number(2.0 * math.pi / period, d, g))
-    wavelength = 2.0 * math.pi / k
-    reasons = []
-    miche = sea_model.MICHE_STEEPNESS * math.tanh(k * d)
-    if height / wavelength > miche:
-        reasons.append(f"steepness H/L = {height / wavelength:.3g} (L = {wavelength:.4g} m of the linear dispersion in "
-                       f"waterDepth {d:g} m) above the Miche (1944) limit 0.142 tanh(K d) = {miche:.3g}")
-    if height / d > sea_model.DEPTH_LIMITED_BREAKING_RATIO:
-        reasons.append(f"H/d = {height / d:.3g} above the depth-limited breaking "
-                       f"{sea_model.DEPTH_LIMITED_BREAKING_RATIO:g} (McCowan 1894)")
-    if steepness:
-        s_p = 2.0 * math.pi * height / (g * period ** 2)
-        s_max = sea_model.sea_state_steepness_limit(period)
-        if s_p > s_max:
-            reasons.append(f"sea-state steepness S_p = 2π Hs/(g Tp²) = {s_p:.3g} above 1/{1.0 / s_max:.3g} "
-                           f"(DNV-RP-C205 §3.5.5: 1/15 for Tp <= 8 s to 1/25 for Tp >= 15 s)")
-    height_key, period_key = keys
-    key = _pick("sea", (height_key, period_key, "waterDepth"), height_key, overridden)
-    allowed = None
-    if key == period_key and key != height_key:
-        t_min = least(lambda t: height <= limit(t, d, steepness), 1e-3, 1e4)
-        allowed = f"{period_key} >= {_up(t_min)} s for {what.split(' at ')[0]}" if t_min else None
-    elif key == "waterDepth":
-        d_min = least(lambda depth: height <= sea_model.breaking_wave_height(period, depth, g), 1e-3, 1e6)
-        if d_min is not None and not (steepness and height > limit(period, 1e6, True)):
-            allowed = f"waterDepth >= {_up(d_min)} m"
-    if allowed is None:
-        key = height_key
-        allowed = (f"{height_key} [0, {_down(h_max)}] m at this period and depth" if height_key != "spectrumFile"
-                   else f"a spectrum with Hs <= {_down(h_max)} m at this Tp and depth")
-    return [("sea", key, getattr(sea, _field_name(key)),
-             f"a breaking sea ({what}, waterDepth {d:g} m): {'; '.join(reasons)}; linear waves do not hold; "
-             f"allowed {allowed}")]
 
 
-def _mesh_resolution_notes(cfg: Config) -> list:
-    """Warnings (`InputWarning`) for the frequencies the hull BEM solves whose wavelength is
-    shorter than Capytaine's mesh-resolution rule, λ >= 8 × the largest panel radius
-    (`salacia.hull.BEM_WAVELENGTH_PER_PANEL_RADIUS`): the regular wave's 2π/wavePeriod
-    (every sea model) and, with hydrodynamics = cummins, radiationOmegaMax."""
-    from salacia import hull as hull_model
-    from salacia import sea as sea_model
-
-    hc, sea = cfg.hull, cfg.sea
-    t = _draught(cfg)
-    if t is None or not 0.0 < t < min(hc.height, sea.water_depth):
-        return []
-    d, g = sea.water_depth, sea.gravity
-    radius = hull_model.box_max_panel_radius(hc.length, hc.width, t, hc.panel_size)
-    shortest = hull_model.BEM_WAVELENGTH_PER_PANEL_RADIUS * radius
-    k_short = 2.0 * math.pi / shortest
-    omega_max = math.sqrt(g * k_short * math.tanh(k_short * d))  # the frequency of that wavelength
-    rule = (f"shorter than {hull_model.BEM_WAVELENGTH_PER_PANEL_RADIUS:g} x the largest panel radius "
-            f"{radius:.3g} m of [hull] panelSize = {hc.panel_size:g} m (Capytaine's mesh-resolution rule): the hull's "
-            f"BEM loads there are unreliable")
-    notes = []
-    solved = [("sea", "wavePeriod", sea.wave_period, 2.0 * math.pi / sea.wave_period,
-               f"a wavePeriod >= {_up(2.0 * math.pi / omega_max)} s")]
-    if hc.hydrodynamics == "cummins":
-        solved.append(("hull", "radiationOmegaMax", hc.radiation_omega_max, hc.radiation_omega_max,
-                       f"radiationOmegaMax <= {_down(omega_max)} rad/s"))
-    for section, key, value, omega, fix in solved:
-        wavelength = 2.0 * math.pi / float(sea_model.wave_number(omega, d, g))
-        if wavelength < shortest:
-            notes.append((f"[{section}] {key} = {value:g}: the hull BEM solves ω = {omega:.4g} rad/s, wavelength "
-                          f"{wavelength:.3g} m, {rule}; use {fix} or a finer panelSize (panel radius <= "
-                          f"{wavelength / hull_model.BEM_WAVELENGTH_PER_PANEL_RADIUS:.3g} m)", InputWarning))
-    return notes
-
-
-def check_run(cfg: Config, controlled: bool = True, source: str = "config", overridden=frozenset()) -> None:
-    """Raise `ConfigError` if ``cfg`` cannot be run as configured: `drive_problems` when the
-    controller drives the machines (``controlled``; a braked run has no controller), an
-    ``[output] rate`` above the sampling frequency (a braked run: warned), a ``minStep``
-    too coarse for the model's time scales (`_min_step_checks`), a breaking sea
-    (`_breaking_wave_checks`) and an unusable ``[hull] bemCacheDir``
-    (`salacia.hull.bem_cache_dir_problem`), all before anything is built or written.  Warns
-    (`InputWarning`, one line) when the hull's panels do not resolve a solved wavelength
-    (`_mesh_resolution_notes`)."""
-    from salacia import hull as hull_model
-
-    problems = drive_problems(cfg) if controlled else []
-    notes = _mesh_resolution_notes(cfg)
-    rate = _output_rate_problem(cfg)
-    if rate and controlled:
-        problems.append(rate)
-    elif rate:  # a braked run (no controller; tests, diagnostics): said, not refused
-        notes.append((f"[output] rate = {rate[2]:g} Hz: {rate[3]}; written at that rate", InputWarning))
-    problems.extend(_min_step_checks(cfg))
-    problems.extend(_breaking_wave_checks(cfg, overridden))
-    cache_problem = hull_model.bem_cache_dir_problem(cfg.hull.bem_cache_dir)
-    if cache_problem:
-        problems.append(("hull", "bemCacheDir", cfg.hull.bem_cache_dir, cache_problem))
-    _issue_warnings(notes, refused=bool(problems))
-    if problems:
-        raise ConfigError(problems, source, overridden)
-
-
-def _draught(cfg: Config) -> float | None:
-    """Draught of the hull carrying the configured legs [m]: `salacia.hull.draught` of
-    ``n_legs`` × `salacia.leg.leg_mass` (eq. 5.2); None when the leg parameters themselves are invalid.
-
-    The model modules are imported here, when a config is validated, not with this
-    module: reading and printing a config needs no NumPy.
-    """
-    from salacia.hull import draught
-    from salacia.leg import LegParameters, leg_mass
-
-    try:
-        params = LegParameters.from_config(cfg)
-    except ValueError:
-        return None
-    hull, sea = cfg.hull, cfg.sea
-    return draught(hull.mass, cfg.n_legs * leg_mass(params), sea.water_density, hull.length, hull.width)
 
 
 def _build(raw: Mapping[str, Mapping[str, str]], source: str,
@@ -1264,11 +724,11 @@ def _build(raw: Mapping[str, Mapping[str, str]], source: str,
         if len(values) == len(known):
             sections[name] = cls(**values)
     if problems:
-        raise ConfigError(problems, source, overridden)
+        raise InputError(problems, source, overridden)
     cfg = Config(**sections)
     problems = _cross_checks(cfg, overridden)
     if problems:
-        raise ConfigError(problems, source, overridden)
+        raise InputError(problems, source, overridden)
     return cfg
 
 
@@ -1302,11 +762,11 @@ def load_config(path: str | Path = "config.ini", overrides: Mapping[str, Any] | 
     """Read, validate and return the configuration in ``path``.
 
     ``overrides``: ``{"section.key": value}`` applied on top of the file, validated the
-    same way.  Raises `ConfigError` listing every problem.
+    same way.  Raises `InputError` listing every problem.
     """
     path = Path(path)
     if not path.is_file():
-        raise ConfigError([("-", "", str(path), "configuration file not found")], str(path))
+        raise InputError([("-", "", str(path), "configuration file not found")], str(path))
     parser = configparser.ConfigParser(inline_comment_prefixes=(";", "#"), interpolation=None,
                                        empty_lines_in_values=False)
     parser.optionxform = str  # keys are case-sensitive camelCase
@@ -1314,11 +774,11 @@ def load_config(path: str | Path = "config.ini", overrides: Mapping[str, Any] | 
         text = read_text_utf8(path)
         parser.read_string(text, source=str(path))
     except UnicodeError as exc:
-        raise ConfigError([("-", "", None, str(exc))], str(path)) from None
+        raise InputError([("-", "", None, str(exc))], str(path)) from None
     except OSError as exc:
-        raise ConfigError([("-", "", None, f"cannot read: {exc.strerror or exc}")], str(path)) from None
+        raise InputError([("-", "", None, f"cannot read: {exc.strerror or exc}")], str(path)) from None
     except configparser.Error as exc:
-        raise ConfigError([("-", "", None, "not a valid ini file: " + " ".join(str(exc).split()))],
+        raise InputError([("-", "", None, "not a valid ini file: " + " ".join(str(exc).split()))],
                           str(path)) from None
     raw = {section: dict(parser.items(section)) for section in parser.sections()}
     overrides = overrides or {}

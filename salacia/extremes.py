@@ -44,10 +44,11 @@ from collections import namedtuple
 import numba as nb
 import numpy as np
 
-from salacia import jacking, leg
-from salacia import machine
+from salacia.jackhouse import contacts as jacking
+from salacia.leg import truss as leg
+from salacia.drives import machine
 # the right-hand side's compiled copies of the loss and rack-slope kernels (the same terms)
-from salacia.plant import _gear_friction_nb, _rack_slope_nb, _shaft_loss_nb
+from salacia.plant import gear_friction_nb, rack_slope_nb, shaft_loss_nb
 from salacia.plant import leg_interface_forces, observed_leg_state, spudcan_reaction
 
 __all__ = ["Extremes", "LegMonitor", "leg_monitor", "new_extremes", "track_step", "track_machines",
@@ -87,7 +88,7 @@ N_EVENT = 3
 # machine peaks, all machines (N_MACHINE_PEAK,)
 MACHINE_TORQUE = 0          # |electromagnetic torque| [N m]
 MACHINE_CURRENT = 1         # stator current space-vector amplitude (phase peak) [A]
-MACHINE_DC_VOLTAGE = 2      # the shared DC bus's voltage [V] (`salacia.dclink`)
+MACHINE_DC_VOLTAGE = 2      # the shared DC bus's voltage [V] (`salacia.drives.dclink`)
 N_MACHINE_PEAK = 3
 # per-leg mechanical losses (n_legs, N_WORK) [J]
 WORK_GEAR_FRICTION = 0
@@ -188,13 +189,13 @@ def track_step(t, y, history, P, monitors, ext):
         # (the right-hand side's `plant._leg_rhs` terms), trapezoid since the last step
         p_gear = 0.0
         if lg.eta_gear < 1.0:  # a lossless gearbox (the default) has no friction to book
-            slope = _rack_slope_nb(q.reshape((lg.n_nodes, 6)), th_p, lg.iargs.chord_nodes, lg.iargs.chord_node_z,
+            slope = rack_slope_nb(q.reshape((lg.n_nodes, 6)), th_p, lg.iargs.chord_nodes, lg.iargs.chord_node_z,
                                    lg.iargs.pinion_chord, lg.iargs.pinion_z0, lg.iargs.r_p)
-            tau_fric = _gear_friction_nb(lg.r_pinion * (1.0 + slope) * F_rack, om_p, lg.eta_gear,
+            tau_fric = gear_friction_nb(lg.r_pinion * (1.0 + slope) * F_rack, om_p, lg.eta_gear,
                                          jacking.GEAR_FRICTION_SMOOTHING_SPEED)
             p_gear = -np.sum(tau_fric * om_p)
         om_r = y[o.rotor_speed + p0:o.rotor_speed + p0 + n_p]
-        tau_loss = _shaft_loss_nb(om_r, lg.tau_loss, machine.LOSS_SMOOTHING_SPEED)
+        tau_loss = shaft_loss_nb(om_r, lg.tau_loss, machine.LOSS_SMOOTHING_SPEED)
         p_shaft = -np.sum(tau_loss * om_r)
         t_prev = ext.work_prev[k, 0]
         if t_prev == t_prev and t > t_prev:  # not NaN: a step since the last one

@@ -23,15 +23,22 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-from salacia import hull as hull_model
-from salacia import jacking, leg, leg_hydro, seabed
-from salacia import jack_house_linear
-from salacia.config import Config, ConfigError, load_config
-from salacia.machine import MachineParameters
+from salacia.hull import model as hull_model
+from salacia.jackhouse import contacts as jacking
+from salacia.leg import truss as leg
+from salacia.leg import hydro as leg_hydro
+from salacia.seabed import laws as seabed
+from salacia.jackhouse import linear as jack_house_linear
+from salacia.config import Config, issue_warnings, load_config, min_step_problems, output_rate_problem
+from salacia.drives import checks as drive_checks
+from salacia.errors import InputError, InputWarning
+from salacia.hull import checks as hull_checks
+from salacia.sea import checks as sea_checks
+from salacia.drives.machine import MachineParameters
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Model", "LegInstance", "build_model", "leg_modes", "modes_table", "main", "N_REPORTED_MODES"]
+__all__ = ["Model", "LegInstance", "build_model", "check_model", "check_inputs", "check_run", "input_problems", "leg_modes", "modes_table", "main", "N_REPORTED_MODES"]
 
 #: modes in the report and the results file (thesis Figure 5.6)
 N_REPORTED_MODES = 6
@@ -208,7 +215,7 @@ def _jack_house(cfg: Config, geometry: leg.LegGeometry, K_leg, m_leg: float, z_h
             k_fe = jack_house_linear.calibrate_guide_stiffness(gp.design_beta, K_leg, jp, gp, house, geometry.chord_nodes,
                                                      chord_node_z, geometry.n_nodes)
         except ValueError as exc:
-            raise ConfigError([("guides", "designBeta", gp.design_beta,
+            raise InputError([("guides", "designBeta", gp.design_beta,
                                 f"not reachable with betaBasis = fe_leg on this leg: {exc}; "
                                 "use betaBasis = rigid_leg or give [guides] stiffness")]) from None
         gp = replace(gp, k_guide=k_fe)
@@ -227,7 +234,7 @@ def _eigen_analysis(K_leg, M_leg, K_interface, geometry: leg.LegGeometry, n_mode
 
 
 def check_jack_house_geometry(cfg: Config, geometry: leg.LegGeometry, house: jacking.JackHouse) -> None:
-    """Raise `ConfigError` if a pinion or guide contact lies outside the leg's chords at t = 0
+    """Raise `InputError` if a pinion or guide contact lies outside the leg's chords at t = 0
     (the jack house does not hold the leg), naming ``[jacking] levelHeights`` or the guide's
     height and the range that would fit (heights above the keel)."""
     z = geometry.nodes[geometry.chord_nodes, 2]
@@ -263,13 +270,69 @@ def check_jack_house_geometry(cfg: Config, geometry: leg.LegGeometry, house: jac
             problems.append(("guides", key, h, f"guide at z = {zg:.3f} m lies {side} chord node of the leg "
                                                f"(z = {z_lo:.3f}-{z_hi:.3f} m); {allowed}"))
     if problems:
-        raise ConfigError(problems)
+        raise InputError(problems)
+
+
+def input_problems(cfg: Config, overridden=frozenset(), notes: list | None = None) -> list:
+    """The sub-models' own checks of a config the schema accepted (`salacia.config`): the
+    machine's data sheet (`salacia.drives.checks.machine_problems`), the hull afloat with its
+    legs and its BEM inputs (`salacia.hull.checks.hull_problems`) and the sea
+    (`salacia.sea.checks.sea_problems`).  ``(section, key, value, message)`` problems; the
+    warnings found on the way are appended to ``notes``."""
+    problems = []
+    if cfg.machine.poles % 2 == 0:  # odd: refused by the schema's rules
+        problems.extend(drive_checks.machine_problems(cfg, overridden))
+    problems.extend(hull_checks.hull_problems(cfg, overridden))
+    problems.extend(sea_checks.sea_problems(cfg, [] if notes is None else notes))
+    return problems
+
+
+def check_inputs(cfg: Config, source: str = "config", overridden=frozenset()) -> None:
+    """Raise `InputError` with the sub-models' problems of ``cfg`` (`input_problems`), worded
+    for ``source`` and the keys ``overridden``; issue the warnings found on the way.  The
+    checks of a model that is built but not run (`check_run` adds those of the run)."""
+    notes = []
+    problems = input_problems(cfg, overridden, notes)
+    issue_warnings(notes, refused=bool(problems))
+    if problems:
+        raise InputError(problems, source, overridden)
+
+
+def check_run(cfg: Config, controlled: bool = True, source: str = "config", overridden=frozenset()) -> None:
+    """Raise `InputError` if ``cfg`` cannot be run as configured, before anything is built
+    or written: the sub-models' checks (`input_problems`); `drive_problems` when the
+    controller drives the machines (``controlled``; a braked run has no controller); an
+    ``[output] rate`` above the sampling frequency (a braked run: warned); a ``minStep`` too
+    coarse for the model's time scales; a breaking sea
+    (`salacia.sea.checks.breaking_wave_problems`) and an unusable ``[hull] bemCacheDir``
+    (`salacia.hull.model.bem_cache_dir_problem`).  Warns (`InputWarning`, one line) when the
+    hull's panels do not resolve a solved wavelength
+    (`salacia.hull.checks.mesh_resolution_notes`).  ``source`` and ``overridden`` (the
+    ``(section, camelKey)`` pairs set by overrides) word the error."""
+    notes = []
+    problems = input_problems(cfg, overridden, notes)
+    if controlled:
+        problems.extend(drive_checks.drive_problems(cfg))
+    notes.extend(hull_checks.mesh_resolution_notes(cfg))
+    rate = output_rate_problem(cfg)
+    if rate and controlled:
+        problems.append(rate)
+    elif rate:  # a braked run (no controller; tests, diagnostics): said, not refused
+        notes.append((f"[output] rate = {rate[2]:g} Hz: {rate[3]}; written at that rate", InputWarning))
+    problems.extend(min_step_problems(cfg))
+    problems.extend(sea_checks.breaking_wave_problems(cfg, overridden))
+    cache_problem = hull_model.bem_cache_dir_problem(cfg.hull.bem_cache_dir)
+    if cache_problem:
+        problems.append(("hull", "bemCacheDir", cfg.hull.bem_cache_dir, cache_problem))
+    issue_warnings(notes, refused=bool(problems))
+    if problems:
+        raise InputError(problems, source, overridden)
 
 
 def check_bem_resources(cfg: Config, m_leg: float, cache_dir=None) -> hull_model.BemEstimate:
     """Estimate the hull BEM (``m_leg`` the mass of all the legs it carries [kg]) before
     meshing it (`hull.bem_resource_estimate`) and raise
-    `ConfigError` naming ``[hull] panelSize`` and the finest panel size that fits when it
+    `InputError` naming ``[hull] panelSize`` and the finest panel size that fits when it
     needs more than `hull.BEM_MEMORY_FRACTION` of the available memory, or naming ``[hull]
     bemCacheDir`` when the BEM cache folder (``cache_dir``, default ``bemCacheDir``) cannot
     take its results (`hull.bem_cache_dir_problem`)."""
@@ -277,7 +340,7 @@ def check_bem_resources(cfg: Config, m_leg: float, cache_dir=None) -> hull_model
     cache = hc.bem_cache_dir if cache_dir is None else cache_dir
     cache_problem = hull_model.bem_cache_dir_problem(cache)
     if cache_problem:
-        raise ConfigError([("hull", "bemCacheDir", str(cache), cache_problem)])
+        raise InputError([("hull", "bemCacheDir", str(cache), cache_problem)])
     t = hull_model.draught(hc.mass, m_leg, sea.water_density, hc.length, hc.width)
     est = hull_model.bem_resource_estimate(hc.length, hc.width, t, hc.panel_size)
     budget = hull_model.BEM_MEMORY_FRACTION * hull_model.available_memory()
@@ -287,7 +350,7 @@ def check_bem_resources(cfg: Config, m_leg: float, cache_dir=None) -> hull_model
         finest = hull_model.finest_panel_size(hc.length, hc.width, t, budget)
         hint = (f"the finest panelSize that fits is {finest:g} m" if finest is not None
                 else "no panel size fits")
-        raise ConfigError([("hull", "panelSize", hc.panel_size,
+        raise InputError([("hull", "panelSize", hc.panel_size,
                             f"the BEM would not fit this machine: {est.panels} panels {est.resolution}, "
                             f"≈ {est.memory_bytes / 1e9:.3g} GB (memory ≈ {hull_model.BEM_BYTES_PER_PANEL2:g} N² B "
                             f"+ {hull_model.BEM_MEMORY_BASE / 1e6:g} MB: two dense N × N complex matrices and "
@@ -302,9 +365,12 @@ def build_model(cfg: Config, bem_cache_dir=None) -> Model:
     ``[vessel]`` with its jack house and seabed (`LegInstance`).
 
     The checks of the inputs come first and are cheap (the seabed curve files, the jack
-    house around the leg, the BEM's size), so that bad input is a `ConfigError` within
+    house around the leg, the BEM's size), so that bad input is a `InputError` within
     a second or two, before the BEM and the eigen-analysis.
     """
+    problems = input_problems(cfg)
+    if problems:
+        raise InputError(problems)
     sim = cfg.simulation
     fe = _leg_fe(cfg)
     leg_params, geometry, K_leg, M_leg, m_leg = fe
@@ -347,7 +413,7 @@ def build_model(cfg: Config, bem_cache_dir=None) -> Model:
 def check_model(cfg: Config) -> None:
     """The checks `build_model` makes before the hull BEM, without the BEM (≈ 0.1 s): the
     leg, every leg's seabed curves against ``[leg]``/``[seabed]``, the machine data sheet,
-    every leg's jack house and hanging state, the BEM's size.  Raises `ConfigError` as
+    every leg's jack house and hanging state, the BEM's size.  Raises `InputError` as
     `build_model` would; a study runs it on every case before the first one starts."""
     fe = _leg_fe(cfg)
     geometry, m_leg = fe[1], fe[4]
@@ -379,7 +445,7 @@ def _leg_instance(cfg: Config, fe, geometry: leg.LegGeometry, z_h: float, seabed
     if leg_params.buoyancy != "none":
         f_static = f_static + leg.buoyancy_load(leg_params, geometry, cfg.sea.water_depth,
                                                 cfg.sea.water_density, g_acc)
-    # hydrodynamics (issue 12, salacia/leg_hydro.py): the wetted members' and the spudcan's
+    # hydrodynamics (salacia/leg/hydro.py): the wetted members' and the spudcan's
     # added mass join the leg's mass matrix, so the modes and the basis include them; the
     # weight above is the steel's alone
     hydro = leg_hydro.LegHydroParameters.from_config(cfg)
@@ -391,7 +457,7 @@ def _leg_instance(cfg: Config, fe, geometry: leg.LegGeometry, z_h: float, seabed
     interface_args = jacking.kernel_arguments(jp, gp, house, geometry.chord_nodes, chord_node_z)
 
     hanging = _hanging_state(cfg, K_leg, f_static, geometry, jp, gp, house)
-    # gravity's geometric stiffness (issue 12 item 3): the P-delta K_G of the hanging state's
+    # gravity's geometric stiffness: the P-delta K_G of the hanging state's
     # axial forces joins K_leg (the modes, the basis and the equilibrium include it)
     K_geometric = None
     if cfg.leg.geometric_stiffness == "axial_preload":
@@ -426,13 +492,13 @@ def _hanging_state(cfg: Config, K_leg, f_static, geometry: leg.LegGeometry, jp, 
                                                    reference_node=geometry.spudcan_node, constrained_modes=(2,))
     except jacking.JackHouseError as exc:
         # contacts within millimetres of a chord end: the hanging leg's stretch takes them off
-        raise ConfigError([("jacking", "levelHeights", ", ".join(f"{v:g}" for v in cfg.jacking.level_heights),
+        raise InputError([("jacking", "levelHeights", ", ".join(f"{v:g}" for v in cfg.jacking.level_heights),
                             f"the hanging leg's contacts leave the rack: {exc}")]) from None
     return hanging
 
 
 def _leg_hydrodynamics(leg_params, geometry: leg.LegGeometry, hydro, house):
-    """``(morison, spudcan_hydro, M_added)`` of `salacia.leg_hydro` (all None when
+    """``(morison, spudcan_hydro, M_added)`` of `salacia.leg.hydro` (all None when
     ``hydrodynamics = none``): the Morison elements wetted below ``min(d, z_keel)`` (the leg
     passes through the hull's leg well, sheltered above the keel), their added mass and the
     spudcan's (at its initial gap, with the trapped water of a flooded spudcan)."""
@@ -511,6 +577,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         cfg = load_config(args.config)
+        check_inputs(cfg, source=args.config)
         # eigsh finds at most n_dof - 1 modes of the n_dof-DOF leg (cheap: no eigen-analysis yet)
         n_dof = _leg_fe(cfg)[2].shape[0]
         if not 1 <= args.n_modes <= n_dof - 1:
@@ -518,7 +585,7 @@ def main(argv=None) -> int:
                   f"has {n_dof} DOFs)", file=sys.stderr)
             return 2
         modes, _, _ = leg_modes(cfg, n_modes=args.n_modes, held=not args.free)
-    except ConfigError as exc:
+    except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(modes_table(modes))

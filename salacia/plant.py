@@ -27,10 +27,16 @@ import numba as nb
 import numpy as np
 import scipy.linalg as sla
 
-from salacia import hull, jacking, leg_hydro, machine, radiation, seabed, seabed_yield
-from salacia import jack_house_linear
+from salacia.hull import model as hull
+from salacia.jackhouse import contacts as jacking
+from salacia.leg import hydro as leg_hydro
+from salacia.drives import machine
+from salacia.hull import radiation
+from salacia.seabed import laws as seabed
+from salacia.seabed import yield_surface as seabed_yield
+from salacia.jackhouse import linear as jack_house_linear
 from salacia.config import Config
-from salacia.sea import IrregularSea, SeaState
+from salacia.sea.waves import IrregularSea, SeaState
 
 __all__ = ["STATE_BLOCKS", "StateLayout", "state_layout", "StateOffsets", "LegBasis", "leg_basis", "Plant", "HullArrays",
            "LegArrays", "MachineArrays", "RunOptions", "build_plant", "modal_damping", "static_model_inputs",
@@ -40,12 +46,12 @@ __all__ = ["STATE_BLOCKS", "StateLayout", "state_layout", "StateOffsets", "LegBa
 
 # compiled copies of the sub-models' plain-array kernels (they stay callable from Python)
 _interface_nb = nb.njit(cache=True)(jacking.interface_forces)
-_rack_slope_nb = nb.njit(cache=True)(jacking.rack_slope)
+rack_slope_nb = nb.njit(cache=True)(jacking.rack_slope)
 _guide_slope_nb = nb.njit(cache=True)(jacking.guide_slope)
 _drive_torques_nb = nb.njit(cache=True)(jacking.drivetrain_torques)
 _drive_accelerations_nb = nb.njit(cache=True)(jacking.drivetrain_accelerations)
-_gear_friction_nb = nb.njit(cache=True)(jacking.gear_friction_torque)
-_shaft_loss_nb = nb.njit(cache=True)(machine.shaft_loss_torque)
+gear_friction_nb = nb.njit(cache=True)(jacking.gear_friction_torque)
+shaft_loss_nb = nb.njit(cache=True)(machine.shaft_loss_torque)
 _hull_excitation_nb = nb.njit(cache=True)(hull.hull_excitation_at)
 _hull_acceleration_nb = nb.njit(cache=True)(hull.hull_acceleration_kernel)
 _wetted_box_nb = nb.njit(cache=True)(hull.wetted_box_restoring)
@@ -98,7 +104,7 @@ class StateLayout:
 
     ``n_x``: leg coordinates per leg; ``n_p``: pinions (= machines) per leg (an int for
     one leg or a sequence over the legs); ``n_rad``: the hull's radiation-memory states
-    (Cummins, `salacia.radiation`; 0 for the frequency-domain hull).
+    (Cummins, `salacia.hull.radiation`; 0 for the frequency-domain hull).
     """
 
     n_x: tuple
@@ -260,7 +266,7 @@ Cummins), ``k_h`` K_h + K_moor (6, 6, symmetrised); the wave excitation of
 `hull.hull_excitation_at`, one row per wave component (``f_re``, ``f_im`` (n, 6) [N/m],
 ``amplitude`` [m], ``omega`` [rad/s], ``alpha`` [rad] (n,), ``ramp`` [s]); ``f_static``
 (6,) the static load (buoyancy + weight) that balances the hanging legs at t = 0 [N, N m];
-the radiation memory (Cummins, `salacia.radiation`): x' = ``rad_a`` x + ``rad_b`` v,
+the radiation memory (Cummins, `salacia.hull.radiation`): x' = ``rad_a`` x + ``rad_b`` v,
 μ = ``rad_ct``ᵀ x of the draught sets around the draught (`hull.radiation_memory_force`;
 empty (0, 0), (0, 6), (0, 6) for the frequency model); ``wetted``
 (``[hull] hydrostatics = wetted_box``) with ``box`` (length, width, height, cog_z) [m],
@@ -300,7 +306,7 @@ HydroArrays = namedtuple("HydroArrays", [
     "spud_G", "spud_ref", "spud_radius", "spud_height", "table_x", "table_c", "table_tail", "mass_far3", "x_min",
     "mass_ref5", "cd_heave", "cd_lateral"])
 HydroArrays.__doc__ = """Leg and spudcan hydrodynamics of one leg for the compiled right-hand side
-(`salacia.leg_hydro`; built by `_hydro_arrays`).
+(`salacia.leg.hydro`; built by `_hydro_arrays`).
 
 Members: ``T_hyd`` (3 n_h, n_c) the basis rows of the load nodes' translations (node-major)
 in the coordinates ``cols`` (n_c,) below ``[leg] morisonCutoffFrequency`` (one copy, used
@@ -691,13 +697,13 @@ def _leg_rhs(t, y, dy, tau_m, history, hq, hv, o, lg, brake):
     tau_g = _drive_torques_nb(th_p, om_p, th_r, om_r, lg.k_gear, lg.c_gear, lg.n_gear)
     # exact mesh torque r_p (1 + ∂w_rack/∂s) F: the contact point moves with θ_p, and the
     # guides' contact points move with the mean pinion angle
-    slope = _rack_slope_nb(qn, th_p, ia.chord_nodes, ia.chord_node_z, ia.pinion_chord, ia.pinion_z0, ia.r_p)
+    slope = rack_slope_nb(qn, th_p, ia.chord_nodes, ia.chord_node_z, ia.pinion_chord, ia.pinion_z0, ia.r_p)
     g_slope = _guide_slope_nb(qn, th_p, ia.chord_nodes, ia.chord_node_z, ia.guide_chord, ia.guide_z0, ia.r_p)
     tau_guides = lg.r_pinion / n_p * np.sum(F_guide.reshape((-1, 2)) * g_slope)
     # losses: gear-tooth friction on the pinions, the machines' shaft loss torque
-    tau_fric = _gear_friction_nb(lg.r_pinion * (1.0 + slope) * F_rack, om_p, lg.eta_gear,
+    tau_fric = gear_friction_nb(lg.r_pinion * (1.0 + slope) * F_rack, om_p, lg.eta_gear,
                                  jacking.GEAR_FRICTION_SMOOTHING_SPEED)
-    tau_loss = _shaft_loss_nb(om_r, lg.tau_loss, machine.LOSS_SMOOTHING_SPEED)
+    tau_loss = shaft_loss_nb(om_r, lg.tau_loss, machine.LOSS_SMOOTHING_SPEED)
     alpha_p, alpha_r = _drive_accelerations_nb(tau_g, F_rack, tau_m[lg.p0:lg.p0 + n_p], lg.r_pinion, lg.J_pinion,
                                                lg.J_rotor, lg.n_gear, slope, tau_guides, tau_fric, tau_loss)
     dy[pa:pa + n_p] = om_p
@@ -850,7 +856,7 @@ def mechanical_energy(y, model, bases, P: Plant) -> float:
 
 def initial_state(model, bases, layout: StateLayout, controller, cfg: Config, v_dc: float,
                   brake: bool = False):
-    """Initial state vector and the command held from t = 0 (docs/architecture.md, issue 6 item 2).
+    """Initial state vector and the command held from t = 0 (docs/architecture.md).
 
     ``equilibrium``: every leg hanging in its pinions (`jack_house_linear.static_hanging_state`), the
     hull at its draught, all moving rigidly at the initial setpoint v*(0) (0 with a

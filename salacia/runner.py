@@ -5,11 +5,11 @@
 (streamed at the output rate, readable after a kill), ``summary.json`` (the metrics an
 engineer checks first, `summarise`).
 
-Order (issue 16): the run checks (`salacia.config.check_run`) and the run folder's
+Order: the run checks (`salacia.geometrybuilder.check_run`) and the run folder's
 availability first, then the model build, and only then the run folder, so that bad
-input (a `ConfigError`, wherever it is found) and an interrupt during the build leave
-nothing behind.  Ctrl-C / SIGTERM (`salacia.interrupts`), a diverging integration, a
-drive trip (`salacia.protection`) and a failed write (disk full) stop the run cleanly:
+input (a `InputError`, wherever it is found) and an interrupt during the build leave
+nothing behind.  Ctrl-C / SIGTERM (`salacia.io.interrupts`), a diverging integration, a
+drive trip (`salacia.drives.protection`) and a failed write (disk full) stop the run cleanly:
 results.nc stays readable up to its last flush and ``summary.json`` says why it is
 incomplete.  `RunResult.exit_code` is solver.py's exit status.
 """
@@ -29,18 +29,23 @@ from pathlib import Path
 
 import numpy as np
 
-from salacia import drive_energy, hull, jacking, leg, machine, metrics
-from salacia import progress as feedback
+from salacia.drives import energy as drive_energy
+from salacia.hull import model as hull
+from salacia.jackhouse import contacts as jacking
+from salacia.leg import truss as leg
+from salacia.drives import machine
+from salacia.post import metrics
+from salacia.io import progress as feedback
 from salacia import triton
-from salacia import protection
-from salacia.config import Config, check_run
+from salacia.drives import protection
+from salacia.config import Config
 from salacia.extremes import WORK_GEAR_FRICTION, WORK_SHAFT_LOSS, summary_values
-from salacia.geometrybuilder import build_model
+from salacia.geometrybuilder import build_model, check_run
 from salacia.plant import RunOptions
-from salacia.interrupts import Interrupted, SignalGuard, exit_status
-from salacia.results import (RUN_SERIES, OutputWriteError, run_series, ResultsWriter, RunFolderError, check_run_dir,
+from salacia.io.interrupts import Interrupted, SignalGuard, exit_status
+from salacia.io.results import (RUN_SERIES, OutputWriteError, run_series, ResultsWriter, RunFolderError, check_run_dir,
                              new_run_dir, release_space, reserve_space, write_json_atomic)
-from salacia.sea import sea_state_description
+from salacia.sea.waves import sea_state_description
 from salacia.triton import DriveTrip, Simulation, SimulationError, StopRequested
 
 log = logging.getLogger(__name__)
@@ -212,7 +217,7 @@ def summarise(acc: SummaryAccumulator, model, cfg: Config, complete: bool, stop_
               wall_time: float, extremes=None) -> dict:
     """summary.json (docs/user-guide/outputs.md): SI units, null where a quantity did not occur.
 
-    The derived quantities are those of `salacia.metrics`, which the figures use too.
+    The derived quantities are those of `salacia.post.metrics`, which the figures use too.
     ``extremes``: the run's `salacia.extremes.Extremes`, tracked at every accepted step;
     its peaks and counts (each with its time, ``<key>_at_s``) replace the ones of the
     output samples, which are lower bounds (the sampled values remain in results.nc).
@@ -294,7 +299,7 @@ _LEG_KEYS = ("first_impact_time_s", "impact_count", "settlement_time_s", "bearin
 
 
 def _vessel_summary(t, d, model, extremes, complete: bool, tau_max: float) -> dict:
-    """summary.json's vessel part (issue 14): ``legs`` (one entry per leg: position, the
+    """summary.json's vessel part: ``legs`` (one entry per leg: position, the
     exact peaks and counts, sampled rack phase and final load), which leg touched the
     seabed first, the leg-load unbalance and the hull's inclination (output samples)."""
     p_cr = leg.chord_buckling_load(model.leg_params)
@@ -334,7 +339,7 @@ def _radiation_fit_data(hull_model) -> tuple[dict, dict]:
     BEM's K(t) and B(w) and the realisation's, each over the BEM's max|.| (so that one
     variable holds the pairs of different units), on 0..t_max and the BEM grid.  Cached:
     `_coords` and `_static_data` both ask for it."""
-    from salacia import radiation
+    from salacia.hull import radiation
 
     rad = hull_model.radiation
     sw = hull_model.sweep
@@ -406,7 +411,7 @@ def run_simulation(cfg: Config, run_id: str | None = None, output_dir=None, prog
     ``model``: the built `geometrybuilder.Model` (built here from ``cfg`` if None, BEM from
     ``[hull] bemCacheDir``); ``options``: `plant.RunOptions`.
 
-    Raises, before anything is written: `salacia.config.ConfigError` (bad input: the run
+    Raises, before anything is written: `salacia.config.InputError` (bad input: the run
     checks, the seabed curve files, the jack-house geometry, the BEM's size),
     `RunFolderError` (invalid, too long or existing run id, unusable output folder), `Interrupted`
     (SIGINT/SIGTERM during the build).  Every stop after the run folder exists is a
@@ -614,13 +619,6 @@ def kernels_note(show: bool) -> None:
 
 
 #: wall seconds between progress lines when stderr is not a terminal (a log file)
-PROGRESS_LOG_INTERVAL = feedback.LOG_INTERVAL
-
-
-def progress_mininterval(stream=None) -> float:
-    """tqdm's ``mininterval`` [s] (`salacia.progress.mininterval`): its default 0.1 s on a
-    terminal; in a log file (not a TTY) one line every `PROGRESS_LOG_INTERVAL` wall seconds."""
-    return feedback.mininterval(stream)
 
 
 def sim_limits(sim) -> "protection.ProtectionLimits":

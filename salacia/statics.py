@@ -1,4 +1,4 @@
-"""Static equilibrium of the coupled vessel under an external hull load (issue 14).
+"""Static equilibrium of the coupled vessel under an external hull load.
 
 The same equations as the time integration (`salacia.plant.mechanics_rhs`), solved for
 rest: every velocity zero, rotors held by their brakes, and the accelerations of the

@@ -9,7 +9,7 @@ drivers:
   held (zero-order hold, the voltage rotating at ``omega_u`` for an ideal sine).  The
   leg is the full FE model (all of its free-leg modes, an exact change of basis).
 * ``fast`` — multi-rate (docs/theory/integration.md): the machine fluxes advance exactly over each
-  controller sample (`salacia.machine.flux_zoh_step`, the linear electrical equations
+  controller sample (`salacia.drives.machine.flux_zoh_step`, the linear electrical equations
   at the held voltage) with the rotor speed extrapolated over a short mechanical window
   (≤ 2 ms, `FAST_WINDOW`); the mechanics then advance over the window with a compiled, adaptive
   Dormand–Prince 5(4) (the RK45 scheme) driven by the machines' torque interpolated
@@ -37,11 +37,18 @@ import numpy as np
 from numba.extending import overload
 from scipy.integrate import RK45
 
-from salacia import control, control_kernels, dclink, drive_energy, jacking, leg, machine, protection
+from salacia.drives.control import controllers as control
+from salacia.drives.control import kernels as control_kernels
+from salacia.drives import dclink
+from salacia.drives import energy as drive_energy
+from salacia.jackhouse import contacts as jacking
+from salacia.leg import truss as leg
+from salacia.drives import machine
+from salacia.drives import protection
 from salacia.config import Config
-from salacia.control_kernels import filtered_attitude, levelling_correction
+from salacia.drives.control.kernels import filtered_attitude, levelling_correction
 from salacia.extremes import leg_monitor, new_extremes, track_dc_link, track_machines, track_step
-from salacia.interrupts import Interrupted
+from salacia.io.interrupts import Interrupted
 from salacia.plant import (LegBasis, Plant, RunOptions, StateLayout, build_plant, full_rhs, initial_history,
                            initial_state, leg_basis, leg_hydro_loads, leg_interface_at, leg_interface_forces,
                            mechanics_rhs, observed_leg_state, spudcan_positions, spudcan_reaction, state_layout,
@@ -105,8 +112,8 @@ class SimulationError(RuntimeError):
 
 class DriveTrip(SimulationError):
     """A drive protection or the jack-house check stopped the run (at the tripping controller
-    sample, or the end of the mechanical window of the tripping step; `salacia.protection`);
-    ``trip`` the `salacia.protection.Trip` (issue 16)."""
+    sample, or the end of the mechanical window of the tripping step; `salacia.drives.protection`);
+    ``trip`` the `salacia.drives.protection.Trip`."""
 
     def __init__(self, trip):
         super().__init__(str(trip))
@@ -331,7 +338,7 @@ def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, f_start, tau_start, P, ctl,
     with the machine torque ``tau_start`` (`_retorqued` moves it to the fluxes' torque).
 
     ``ctl`` the controller's `loop_arguments` (its type picks the law, `sample_step`).
-    ``dc`` the shared bus (voltage, chopper switch; `salacia.dclink`), advanced with the
+    ``dc`` the shared bus (voltage, chopper switch; `salacia.drives.dclink`), advanced with the
     energy ``books`` at every sample (`book_electrics`); the controller sees the bus
     voltage at the sample's start.
     ``held``: the first sample applies the given command (``u_held`` (n_p, 2), its rotation
@@ -509,7 +516,7 @@ def _lowest_rack_displacement(lm, qn, th_p, hq):
 def vessel_outputs(ctx: _OutputContext, P: Plant, y: np.ndarray, history: np.ndarray) -> dict:
     """The per-leg series of results.nc (dimension ``leg``) at one instant: every leg's
     load on its pinions, seabed reaction and penetration, rack phase difference, and the
-    hull's height at the leg (issue 14)."""
+    hull's height at the leg."""
     lay = ctx.layout
     b = lay.blocks
     hq = y[b["hull_q"]]
@@ -582,7 +589,7 @@ def derived_outputs(ctx: _OutputContext, P: Plant, t: float, y: np.ndarray, hist
     return vessel_outputs(ctx, P, y, history) | hydro | {
         "hull_translation": hq[:3].copy(),
         "hull_rotation": hq[3:].copy(),
-        # the incident wave at the hull centre, eta = sum a sin(w t + phi) (salacia.sea)
+        # the incident wave at the hull centre, eta = sum a sin(w t + phi) (salacia.sea.waves)
         "wave_elevation": float(np.sum(h.amplitude * np.sin(h.omega * t + h.alpha))),
         "node_displacement": qn[:, :3].copy(),
         "element_axial_force": n_el,
@@ -914,7 +921,7 @@ class Simulation:
         last ``on_output`` at the stop instant if that falls between output samples (so
         that the outputs end where the run did).  ``progress(t)`` after every call.
         ``interruptible()``: a context in which a signal raises `Interrupted` at once
-        (`salacia.interrupts.SignalGuard.raising_now`); the t = 0 sample and the first
+        (`salacia.io.interrupts.SignalGuard.raising_now`); the t = 0 sample and the first
         driver call run in it, since on a cold numba cache they compile the kernels for
         minutes without a poll (a signal then: `StopRequested` at t = 0).
         """
@@ -931,7 +938,7 @@ class Simulation:
         command = self.command0
         n_m = self.P.machines.R_s.size
         switch_count = np.zeros(n_m)
-        energy = drive_energy.new_books()  # [J], `salacia.drive_energy`
+        energy = drive_energy.new_books()  # [J], `salacia.drives.energy`
         h = self.T_s
         k = 0
         last_out = -1

@@ -1,7 +1,7 @@
 """A small, physically shaped synthetic run in the exact results format.
 
 Used by the visualiser and animator tests while (and after) the coupled solver exists:
-the file is written with `salacia.results.ResultsWriter`, i.e. the same netCDF-3 file
+the file is written with `salacia.io.results.ResultsWriter`, i.e. the same netCDF-3 file
 layout, variable names, dims, units and ``attrs`` as a real run (docs/architecture.md,
 "Results"), plus ``summary.json`` (docs/user-guide/outputs.md keys) and ``config.ini``.
 
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from salacia.config import default_config
-from salacia.results import RUN_SERIES, ResultsWriter, write_json_atomic
+from salacia.io.results import RUN_SERIES, ResultsWriter, write_json_atomic
 
 CHORD_ANGLES = np.deg2rad([90.0, 210.0, 330.0])  # chord A, B, C (docs/architecture.md)
 

@@ -1,4 +1,4 @@
-"""animator.py and the animation helpers of salacia.neptunus on synthetic runs."""
+"""animator.py and the animation helpers of salacia.post.neptunus on synthetic runs."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import pytest
 from PIL import Image
 
 import animator
-from salacia import animation, neptunus
+from salacia.post import animation
+from salacia.post import neptunus
 from tests._synthetic_run import write_synthetic_run
 
 

@@ -1,4 +1,4 @@
-"""The BEM sweep in worker processes (salacia.hull._solve_bem; benchmarks/bem_sweep_memory.md).
+"""The BEM sweep in worker processes (salacia.hull.model._solve_bem; benchmarks/bem_sweep_memory.md).
 
 References: the serial solve in this process (to round-off, 1e-12: each frequency reseeds
 the Prony RNG, and the LU's last bits depend only on OpenBLAS's thread count — bit for bit
@@ -16,7 +16,7 @@ import os
 import numpy as np
 import pytest
 
-from salacia import hull
+from salacia.hull import model as hull
 
 L_HULL, B_HULL, H_HULL, DRAUGHT = 60.0, 20.0, 8.0, 4.655   # the default hull (config.ini)
 DEPTH, RHO, G = 40.0, 1025.0, 9.81
@@ -116,11 +116,11 @@ def test_dead_worker_raises_a_clear_error_not_a_hang(body):
 
 
 def test_interrupted_wait_terminates_the_workers(body, monkeypatch):
-    """Ctrl-C (KeyboardInterrupt, or `salacia.interrupts.Interrupted`) while the parent
+    """Ctrl-C (KeyboardInterrupt, or `salacia.io.interrupts.Interrupted`) while the parent
     waits for the workers: the exception propagates and every worker process is gone."""
     import concurrent.futures
 
-    from salacia.interrupts import Interrupted
+    from salacia.io.interrupts import Interrupted
 
     stopped = []
     real_stop = hull._stop_workers

@@ -1,13 +1,13 @@
-"""Validation of the jacking drive control (docs/theory/control.md; issue 5 item 4).
+"""Validation of the jacking drive control (docs/theory/control.md).
 
 References: the Takahashi–Noguchi switching table as published (Takahashi & Noguchi
 1986, Table I; Buja & Kazmierkowski 2004, Table 1), written out here independently of
 the code; the geometry of the voltage hexagon (each chosen vector must move the stator
 flux radially and tangentially as demanded, anywhere in its sector); the equivalent
-circuit of `salacia.machine.steady_state` for the open-loop V/Hz slip; the closed-loop
+circuit of `salacia.drives.machine.steady_state` for the open-loop V/Hz slip; the closed-loop
 poles of the PI-on-inertia design; and exact discrete-time closed forms for the ramp and
 the PI.  The plant in the closed-loop checks is the exact zero-order-hold flux step of
-`salacia.machine.flux_zoh_step` with the controller sampled at f_s.
+`salacia.drives.machine.flux_zoh_step` with the controller sampled at f_s.
 """
 
 import math
@@ -15,16 +15,17 @@ import math
 import numpy as np
 import pytest
 
-from salacia import control, control_kernels
-from salacia.config import ConfigError, default_config
-from salacia.control import (
+from salacia.drives.control import controllers as control
+from salacia.drives.control import kernels as control_kernels
+from salacia.config import InputError, default_config
+from salacia.drives.control.controllers import (
     ControlParameters,
     Measurement,
     SetpointRamp,
     build_controller,
     group_index,
 )
-from salacia.control_kernels import (
+from salacia.drives.control.kernels import (
     pi_kernel,
     sector_of,
     setpoint_ramp,
@@ -32,8 +33,8 @@ from salacia.control_kernels import (
     switching_tables,
     takahashi_table,
 )
-from salacia.inverter import SWITCHING_STATES, switching_voltages_ab
-from salacia.machine import MachineParameters, currents, flux_zoh_step, steady_state, torque
+from salacia.drives.inverter import SWITCHING_STATES, switching_voltages_ab
+from salacia.drives.machine import MachineParameters, currents, flux_zoh_step, steady_state, torque
 
 V_DC = 560.0
 
@@ -258,7 +259,7 @@ def test_vhz_closed_returns_to_speed_setpoint_after_load_step():
     assert abs(speed[-1] - w_ref) < 1e-5 * w_ref, (speed[-1], w_ref)
     assert abs(tau_m[-1] - tau_load) < 1e-4 * tau_load, tau_m[-1]
     # the PI output is a slip frequency ω_sl = y/K_slip; at the commanded voltage and
-    # frequency the equivalent circuit (salacia.machine.steady_state) must give the load
+    # frequency the equivalent circuit (salacia.drives.machine.steady_state) must give the load
     # torque at that slip (1e-4: the residual speed error above)
     omega_e = cmd.omega_e[0]
     slip = cmd.tau_ref[0] / ctl.design.K_slip / omega_e
@@ -268,7 +269,7 @@ def test_vhz_closed_returns_to_speed_setpoint_after_load_step():
 
 
 def test_vhz_open_settles_at_the_equivalent_circuit_slip():
-    # Reference: salacia.machine.steady_state at the commanded voltage and frequency; the
+    # Reference: salacia.drives.machine.steady_state at the commanded voltage and frequency; the
     # dynamic model must settle to the slip where the circuit torque equals the load.
     # 1e-4 relative: the light electromechanical damping leaves ~1e-6 after 1.5 s
     from scipy.optimize import brentq
@@ -311,7 +312,7 @@ def test_initial_command_is_a_steady_state_with_the_requested_torque(law, tau_ra
 
 
 def test_controller_phasors_agree_with_machine_steady_state():
-    # Reference: salacia.machine.steady_state (its own T-circuit code): torque and rms
+    # Reference: salacia.drives.machine.steady_state (its own T-circuit code): torque and rms
     # current agree to 1e-10 relative
     ctl, mp = _controller(_config())
     ma = control.MachineArrays.from_parameters(mp, 4)
@@ -384,7 +385,7 @@ def test_single_inverter_vhz_gives_identical_voltages():
 
 def test_single_inverter_with_dtc_is_a_config_error():
     # Reference: docs/theory/control.md — single_inverter is V/Hz only
-    with pytest.raises(ConfigError, match="single_inverter"):
+    with pytest.raises(InputError, match="single_inverter"):
         default_config().with_overrides({"control.strategy": "single_inverter", "control.law": "dtc"})
     with pytest.raises(ValueError, match="single_inverter"):
         ControlParameters(law="dtc", strategy="single_inverter")
@@ -448,7 +449,7 @@ def test_pi_anti_windup_leaves_saturation_as_soon_as_the_error_reverses():
 def test_default_speed_gains_place_a_double_pole_at_the_bandwidth():
     # Reference: J_eq s² + k_p s + k_i = J_eq (s + α_s)² (the tuning method stated in the
     # module docstring); J_eq = J_r + J_p/n_g² + m_leg r_p²/(n_g² n_machines)
-    from salacia.leg import LegParameters, leg_mass
+    from salacia.leg.truss import LegParameters, leg_mass
 
     cfg = default_config()
     ctl, mp = _controller(cfg, n_chords=3, n_levels=3)

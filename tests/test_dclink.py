@@ -1,4 +1,4 @@
-"""The shared DC link with its brake chopper and the drives' energy books (issue 13 item 2).
+"""The shared DC link with its brake chopper and the drives' energy books.
 
 References: the closed-form RC discharge of the bus through the brake resistor, the diode
 front end's steady state v (V_0 − v)/R_0 = P, the exact energy identity of a DTC sample
@@ -12,8 +12,10 @@ import math
 import numpy as np
 import pytest
 
-from salacia import dclink, drive_energy, machine
-from salacia.config import ConfigError, default_config
+from salacia.drives import dclink
+from salacia.drives import energy as drive_energy
+from salacia.drives import machine
+from salacia.config import InputError, default_config
 from salacia.geometrybuilder import build_model
 from salacia.triton import Simulation
 
@@ -214,16 +216,16 @@ def test_the_ideal_link_keeps_its_voltage_and_takes_the_regenerated_energy_back(
 
 
 def test_chopper_voltages_out_of_order_are_a_config_error():
-    with pytest.raises(ConfigError, match=r"\[inverter\] chopperOffVoltage.*dcVoltage 560 V"):
+    with pytest.raises(InputError, match=r"\[inverter\] chopperOffVoltage.*dcVoltage 560 V"):
         default_config().with_overrides({"inverter.dcLink": "chopper", "inverter.chopperOffVoltage": 660.0})
-    with pytest.raises(ConfigError, match=r"\[inverter\] dcLink"):
+    with pytest.raises(InputError, match=r"\[inverter\] dcLink"):
         default_config().with_overrides({"inverter.dcLink": "battery"})
 
 
 def test_an_undersized_chopper_trips_the_drives_on_dc_overvoltage():
     """A brake resistor for 2 % of the machines' power cannot take the lowering leg's
     regenerated power: the bus runs past [protection] dcOvervoltage and the run stops at
-    that controller sample (issue 16's trips), with the bus's exact peak as the value."""
+    that controller sample (a drive trip, `salacia.drives.protection`), with the bus's exact peak as the value."""
     from salacia.triton import DriveTrip
 
     cfg = default_config().with_overrides({
@@ -238,7 +240,7 @@ def test_an_undersized_chopper_trips_the_drives_on_dc_overvoltage():
     assert trip.value > 800.0 and trip.value == sim.extremes.machine_peak[2]
     assert trip.t == pytest.approx(sim.extremes.machine_peak_t[2], abs=1e-12)
     assert "chopperPowerRatio" in trip.message
-    with pytest.raises(ConfigError, match=r"\[protection\] dcOvervoltage"):
+    with pytest.raises(InputError, match=r"\[protection\] dcOvervoltage"):
         default_config().with_overrides({"inverter.dcLink": "chopper", "protection.dcOvervoltage": 600.0})
 
 
@@ -247,7 +249,9 @@ def test_a_chopper_run_writes_the_bus_voltage_and_its_figure(tmp_path):
     the bus's peak, and neptunus draws the ``dc_link`` figure for it."""
     import json
 
-    from salacia import neptunus, results, runner
+    from salacia import runner
+    from salacia.post import neptunus
+    from salacia.io import results
 
     cfg = default_config().with_overrides({
         "simulation.allowWaveOscillations": False, "sea.waveHeight": 0.0, "simulation.duration": 1.0,

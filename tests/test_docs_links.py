@@ -42,8 +42,8 @@ CHECKED = (
     "study.py",
     "visualiser.py",
     "animator.py",
-    "validation_figures.py",
-    "salacia/*.py",
+    "tools/validation_figures.py",
+    "salacia/**/*.py",
     "tests/*.py",
 )
 

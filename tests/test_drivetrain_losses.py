@@ -1,4 +1,4 @@
-"""Drivetrain losses (issue 13 item 2): the machine's shaft loss torque that its data-sheet
+"""Drivetrain losses: the machine's shaft loss torque that its data-sheet
 fit assumes, and the gearbox's tooth friction (efficiency η_g)."""
 
 from __future__ import annotations
@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from salacia import jacking, machine
+from salacia.jackhouse import contacts as jacking
+from salacia.drives import machine
 from salacia.config import default_config
 from salacia.geometrybuilder import build_model
 from salacia.triton import Simulation

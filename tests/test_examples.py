@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from salacia.config import check_run, default_config, load_config
+from salacia.config import default_config, load_config
+from salacia.geometrybuilder import check_run
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))

@@ -1,4 +1,4 @@
-"""Exact extremes (issue 13 item 3): summary peaks and counts tracked at every accepted step.
+"""Exact extremes: summary peaks and counts tracked at every accepted step.
 
 Reference: the same run written at every controller sample (``fullRateWindows`` over the
 whole run) and at the default output rate.  A 2.5 s run with the spudcan tip 0.1 m above
@@ -13,7 +13,8 @@ import json
 import numpy as np
 import pytest
 
-from salacia import results, runner
+from salacia import runner
+from salacia.io import results
 from salacia.config import load_config
 from salacia.geometrybuilder import build_model
 

@@ -1,4 +1,4 @@
-"""What a first run says while it works (salacia.progress): the hull BEM sweep names its
+"""What a first run says while it works (salacia.io.progress): the hull BEM sweep names its
 frequencies and cache and counts them with an ETA; a cold numba cache is announced once,
 and the run's progress bar starts after the first compiled call, so its ETA leaves the
 compilation out.  Each note appears once, also in a log file."""
@@ -7,7 +7,9 @@ import io
 
 import numpy as np
 
-from salacia import hull, progress, runner, triton
+from salacia import runner, triton
+from salacia.hull import model as hull
+from salacia.io import progress
 
 
 class _Log(io.StringIO):

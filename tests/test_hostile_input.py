@@ -22,9 +22,13 @@ from pathlib import Path
 import pytest
 
 import solver
-from salacia import geometrybuilder, hull, machine
+from salacia import geometrybuilder
+from salacia.hull import model as hull
+from salacia.drives import machine
 from salacia import config as config_module
-from salacia.config import ConfigError, check_run, default_config, load_config
+from salacia.config import default_config, load_config
+from salacia.errors import InputError
+from salacia.geometrybuilder import check_inputs, check_run
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config.ini"
@@ -115,16 +119,16 @@ def test_efficiency_limit_is_the_loss_balance_of_the_fit():
 
 
 def test_a_sheet_the_fit_cannot_reproduce_names_the_key():
-    # cos φ = 1 with the current of the same input power: no magnetising current is left, the
-    # fit ran to L_m -> inf (X_m ≈ 2e11 per unit) before
-    with pytest.raises(ConfigError) as info:
-        load_config(CONFIG, {"machine.powerFactor": "1.0", "machine.ratedCurrent": str(98.0 * 0.86)})
+    # cos φ = 1 with the current of the same input power: no magnetising current is left, and
+    # the fit would run to L_m -> inf (X_m ≈ 2e11 per unit)
+    with pytest.raises(InputError) as info:
+        check_inputs(load_config(CONFIG, {"machine.powerFactor": "1.0", "machine.ratedCurrent": str(98.0 * 0.86)}))
     assert _problems(info) == {("machine", "powerFactor")}
     assert "L_m -> inf" in str(info.value)
 
 
 def test_a_study_case_with_a_bad_machine_is_refused_before_the_study_starts(tmp_path):
-    from salacia import study as st
+    from salacia.study import definition as st
 
     path = tmp_path / "bad.ini"
     path.write_text(f"[study]\nbase = {CONFIG}\n[cases]\nbad = machine.poles=8\n")
@@ -143,17 +147,17 @@ def test_wave_period_beyond_the_bem_green_function_is_refused(tmp_path, capsys):
 
 
 def test_cummins_grid_below_the_green_function_is_refused():
-    with pytest.raises(ConfigError) as info:
-        load_config(CONFIG, {"hull.hydrodynamics": "cummins", "hull.radiationOmegaMin": "0.05"})
+    with pytest.raises(InputError) as info:
+        check_inputs(load_config(CONFIG, {"hull.hydrodynamics": "cummins", "hull.radiationOmegaMin": "0.05"}))
     assert _problems(info) == {("hull", "radiationOmegaMin")}
     # K d = 0.15 at 40 m: K = 0.00375 1/m, ω = √(g K tanh 0.15) = 0.074008 rad/s
     assert hull.bem_lowest_omega(40.0) == pytest.approx(0.074008, abs=1e-6)
     assert "allowed [0.07401, 1] rad/s" in str(info.value)
-    load_config(CONFIG, {"hull.hydrodynamics": "cummins", "hull.radiationOmegaMin": "0.1"})  # the default grid
+    check_inputs(load_config(CONFIG, {"hull.hydrodynamics": "cummins", "hull.radiationOmegaMin": "0.1"}))  # default
 
 
 def test_bem_kd_limit_is_where_capytaine_finds_its_green_function():
-    # salacia.hull.BEM_MIN_KD against Capytaine 3 itself (the Prony decomposition of the
+    # salacia.hull.model.BEM_MIN_KD against Capytaine 3 itself (the Prony decomposition of the
     # finite-depth Green function, with the seed the BEM uses for every frequency)
     import capytaine as cpt
 
@@ -166,15 +170,15 @@ def test_bem_kd_limit_is_where_capytaine_finds_its_green_function():
 
 
 def test_panel_size_larger_than_the_hull_is_refused():
-    with pytest.raises(ConfigError) as info:
-        load_config(CONFIG, {"hull.panelSize": "10", "hull.width": "9", "vessel.legY": "0",
-                             "leg.bBay": "5", "hull.mass": "2e6"})
+    with pytest.raises(InputError) as info:
+        check_inputs(load_config(CONFIG, {"hull.panelSize": "10", "hull.width": "9", "vessel.legY": "0",
+                                          "leg.bBay": "5", "hull.mass": "2e6"}))
     assert ("hull", "panelSize") in _problems(info)
 
 
 @pytest.mark.parametrize("kind", ["file", "under_a_file"])
 def test_unusable_bem_cache_dir_is_refused_before_the_bem(tmp_path, capsys, kind):
-    # a file as bemCacheDir gave rc 4 after minutes of BEM, the key unnamed
+    # a file as bemCacheDir would fail the cache write after minutes of BEM, the key unnamed
     a_file = tmp_path / "a_file"
     a_file.write_text("x")
     target = a_file if kind == "file" else a_file / "bem"
@@ -189,11 +193,11 @@ def test_read_only_bem_cache_dir_is_refused_before_the_bem(tmp_path, monkeypatch
     real_access = hull.os.access
     monkeypatch.setattr(hull.os, "access", lambda p, mode: False if Path(p) == ro else real_access(p, mode))
     cfg = load_config(CONFIG, {"hull.bemCacheDir": str(ro)})
-    with pytest.raises(ConfigError) as info:
+    with pytest.raises(InputError) as info:
         check_run(cfg)
     assert _problems(info) == {("hull", "bemCacheDir")} and "not writable" in str(info.value)
     # the build's early checks (before the BEM; also --modes-only and a study's case checks)
-    with pytest.raises(ConfigError, match=r"\[hull\] bemCacheDir .* not writable"):
+    with pytest.raises(InputError, match=r"\[hull\] bemCacheDir .* not writable"):
         geometrybuilder.check_bem_resources(cfg, 1.0e6, cache_dir=str(ro / "sub"))
 
 
@@ -254,7 +258,7 @@ def test_min_step_against_the_highest_retained_mode():
     over = {"control.law": "vhz_closed", "control.samplingFrequency": "1000",
             "simulation.modalCutoffFrequency": "10000"}
     check_run(load_config(CONFIG, {**over, "simulation.minStep": "1e-6"}))
-    with pytest.raises(ConfigError, match=r"highest retained leg mode .*allowed \(0, 1e-06\] s"):
+    with pytest.raises(InputError, match=r"highest retained leg mode .*allowed \(0, 1e-06\] s"):
         check_run(load_config(CONFIG, {**over, "simulation.minStep": "2e-6"}))
 
 
@@ -282,7 +286,7 @@ def test_config_with_a_byte_order_mark_is_read(tmp_path):
     assert load_config(path) == load_config(CONFIG)
     bad = tmp_path / "bad.ini"
     bad.write_bytes(b"\xef\xbb\xbf[simulation]\nduration = 3\xff\n")
-    with pytest.raises(ConfigError, match=r"line 2, column 13: byte 0xff is not UTF-8"):
+    with pytest.raises(InputError, match=r"line 2, column 13: byte 0xff is not UTF-8"):
         load_config(bad)
 
 
@@ -291,7 +295,7 @@ def test_pinions_below_the_keel_are_refused(tmp_path, capsys):
     rc, err, made = _refused(tmp_path, capsys, "jacking.levelHeights=-20,-19,-18", modes_only=True)
     _assert_one_line_refusal(rc, err, made, "[jacking] levelHeights (override) = '-20, -19, -18'", "below the keel",
                              "allowed pinion heights above the keel [0.000, 43.555] m")
-    with pytest.raises(ConfigError, match=r"below the lower guide \(\[guides\] lowerHeight = 10 m\)"):
+    with pytest.raises(InputError, match=r"below the lower guide \(\[guides\] lowerHeight = 10 m\)"):
         geometrybuilder.check_model(load_config(CONFIG, {"guides.lowerHeight": "10"}))
 
 
@@ -319,7 +323,7 @@ def test_default_examples_and_studies_pass_the_checks(monkeypatch):
         check_run(load_config(path))
     # every study case through load_config and check_run (the model checks stubbed: they
     # build every case's legs, ≈ 20 s for the shipped studies)
-    from salacia import study as st
+    from salacia.study import definition as st
 
     monkeypatch.setattr(geometrybuilder, "check_model", lambda cfg: None, raising=False)
     n = 0

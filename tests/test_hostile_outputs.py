@@ -26,8 +26,12 @@ import numpy as np
 import pytest
 
 import study as study_cli
-from salacia import geometrybuilder, neptunus, results, study_runner, vtk_export
-from salacia.config import ConfigError, load_config
+from salacia import geometrybuilder
+from salacia.post import neptunus
+from salacia.io import results
+from salacia.study import runner as study_runner
+from salacia.post import vtk_export
+from salacia.config import InputError, load_config
 from tests._synthetic_run import write_synthetic_run
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -97,7 +101,7 @@ def test_truncated_results_are_read_up_to_the_last_complete_record(truncated, ca
     out, whole_id, cut_id, n_kept = truncated
     with results.open_results(out / whole_id / "results.nc") as ds:
         whole = ds.load()
-    with caplog.at_level(logging.WARNING, logger="salacia.results"):
+    with caplog.at_level(logging.WARNING, logger="salacia.io.results"):
         with results.open_results(out / cut_id / "results.nc") as ds:
             cut = ds.load()
     n = cut.sizes["time"]
@@ -154,7 +158,7 @@ def test_visualiser_on_a_truncated_run_warns_and_never_says_complete(truncated):
                            "--figures", "hull_heave", "--dpi", "40"], cwd=ROOT, capture_output=True, text=True,
                           timeout=120)
     assert proc.returncode == 0, proc.stderr
-    warned = [line for line in proc.stderr.splitlines() if "salacia.results" in line]
+    warned = [line for line in proc.stderr.splitlines() if "salacia.io.results" in line]
     assert len(warned) == 1 and f"kept the first {n_kept} of 81 samples" in warned[0], proc.stderr
     rows = dict(line.split(",", 1) for line in (out / cut_id / "figures" / "summary.csv").read_text().splitlines())
     assert rows["complete"] == "false" and "truncated" in rows["stop_reason"]
@@ -269,7 +273,7 @@ def test_study_case_the_model_checks_refuse_stops_the_study_before_any_case(tmp_
 
 def test_check_model_refuses_what_build_model_refuses_before_the_bem():
     cfg = load_config(ROOT / "config.ini", {"seabed.curves": "seabed_curves/soft_clay"})
-    with pytest.raises(ConfigError, match="shearModulus"):
+    with pytest.raises(InputError, match="shearModulus"):
         geometrybuilder.check_model(cfg)
     geometrybuilder.check_model(load_config(ROOT / "config.ini"))  # the shipped config passes
 
@@ -280,7 +284,8 @@ def test_check_model_refuses_what_build_model_refuses_before_the_bem():
 def test_long_compiled_loops_release_the_gil():
     # a Dask worker's event loop runs beside the case: the compiled loops called from Python
     # must not hold the GIL (numba nogil)
-    from salacia import control_kernels, triton
+    from salacia import triton
+    from salacia.drives.control import kernels as control_kernels
 
     if not hasattr(triton._run_windows, "targetoptions"):
         pytest.skip("numba disabled")

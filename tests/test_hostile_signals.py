@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from salacia.results import RunFolderError, open_results
+from salacia.io.results import RunFolderError, open_results
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST_ARGS = ["--set", "control.law=vhz_closed", "--set", "control.samplingFrequency=2000"]

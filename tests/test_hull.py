@@ -1,9 +1,9 @@
-"""Hull statics and hydrodynamics (salacia.hull; issue 3, docs/theory/hull.md, thesis 3.5.3, 5.2.2).
+"""Hull statics and hydrodynamics (salacia.hull.model; docs/theory/hull.md, thesis 3.5.3, 5.2.2).
 
 References: closed-form box hydrostatics (eqs. 5.1-5.3, metacentric formulas), BEM
 consistency relations (reciprocity, positive damping, Haskind), the barge's two
 symmetry planes, an independent Gauss-Legendre integration of the Airy pressure of
-`salacia.sea` over the hull (sign and phase of f_h), the long-wave hydrostatic limit,
+`salacia.sea.waves` over the hull (sign and phase of f_h), the long-wave hydrostatic limit,
 mesh refinement, and an RK45 integration of the hull alone against its RAO.
 
 BEM runs are shared through session fixtures and a temporary cache folder: one
@@ -18,9 +18,9 @@ import time
 import numpy as np
 import pytest
 
-from salacia import hull
+from salacia.hull import model as hull
 from salacia.config import default_config
-from salacia.sea import SeaState
+from salacia.sea.waves import SeaState
 
 RHO, G = 1025.0, 9.81
 L_HULL, B_HULL, H_HULL = 60.0, 20.0, 8.0   # thesis Table 5.2 (config defaults)
@@ -110,7 +110,7 @@ def test_hydrostatic_stiffness_matches_box_metacentric_formulas(model):
     k33 = RHO * G * L_HULL * B_HULL
     k44 = RHO * G * L_HULL * B_HULL**3 / 12 - RHO * v * G * (z_g - z_b)
     k55 = RHO * G * B_HULL * L_HULL**3 / 12 - RHO * v * G * (z_g - z_b)
-    # issue 3: within 1 %.  Heave is exact for a box mesh; roll and pitch carry Capytaine's
+    # Tolerance 1 %.  Heave is exact for a box mesh; roll and pitch carry Capytaine's
     # one-point-per-panel waterplane quadrature error (checked exactly below), 0.32 % here.
     assert k[2, 2] == pytest.approx(k33, rel=1e-10)
     assert k[3, 3] == pytest.approx(k44, rel=0.01)
@@ -260,7 +260,7 @@ def _box_surface_quadrature(draught, n_gauss=24):
 
 def test_excitation_convention_matches_time_domain_pressure_integration(cfg, cache_dir, monkeypatch):
     """f_h(t) = Re(f_hat H/2 e^{i(w t + alpha_h)}): its Froude-Krylov part equals the force
-    and moment of the incident pressure p = -rho dphi/dt of `salacia.sea` integrated over
+    and moment of the incident pressure p = -rho dphi/dt of `salacia.sea.waves` integrated over
     the hull, -int p n dS and -int p (r - r_c) x n dS, at every time, for a nonzero phase
     alpha_h = 40° and oblique heading 30°.  A wrong conjugation or a 90° shift gives
     errors of 140-200 % of the amplitude."""
@@ -318,7 +318,7 @@ def test_unsolvable_frequency_raises_instead_of_returning_nan(tmp_path):
 
 def test_time_domain_amplitudes_match_frequency_domain_rao(model):
     """RK45 of (M_s + M_h) a + C_h v + (K_h + K_moor) q = f_h(t) from rest; steady
-    amplitudes vs |Z^-1 f_hat| A.  Tolerance 1 % (issue 3); measured <= 6e-4 (roll, the
+    amplitudes vs |Z^-1 f_hat| A.  Tolerance 1 %; measured <= 6e-4 (roll, the
     least damped mode, decays with e^-10 over the 60 periods)."""
     res = hull.hull_time_domain_check(model)
     # the reference, built here from the model's matrices
@@ -460,7 +460,7 @@ def test_sweep_past_the_irregular_frequency_gets_a_lid(tmp_path):
 
 @pytest.mark.slow
 def test_mesh_convergence_default_vs_twice_finer(model, cache_dir):
-    """Diagonal M_h, C_h and |f_hat| change < 2 % from 1 m to 0.5 m panels (issue 3).
+    """Diagonal M_h, C_h and |f_hat| change < 2 % from 1 m to 0.5 m panels.
     Measured (docs/hull-bem.md): <= 0.95 % (roll excitation), 0.5 m solve ~40 s."""
     t0 = time.perf_counter()
     fine = hull.box_hydrodynamics(L_HULL, B_HULL, model.draught, DEPTH, model.omega, 30.0, RHO, G,

@@ -1,4 +1,4 @@
-"""The hull through the Cummins equation (salacia.hull + salacia.radiation; issue 11 items 2-3).
+"""The hull through the Cummins equation (salacia.hull.model + salacia.hull.radiation).
 
 References: the frequency-domain RAO of the same BEM coefficients (a regular wave's
 steady state must not depend on how the radiation force is written), the heave free
@@ -16,8 +16,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from salacia import hull, leg
-from salacia.config import ConfigError, default_config
+from salacia.hull import model as hull
+from salacia.leg import truss as leg
+from salacia.config import InputError, default_config
+from salacia.geometrybuilder import check_inputs
 
 # the default leg's mass (725.97 t): the draught (4.655 m) and BEM cache entries of a
 # default run with [hull] hydrodynamics = cummins, so one sweep serves tests and runs
@@ -42,7 +44,7 @@ def test_regular_wave_rao_through_cummins_matches_frequency_domain(period):
     """Hull alone in a regular wave: the steady motion of (M + A_inf) a + mu + K q = f
     equals the frequency-domain RAO with A(omega), B(omega) on every DOF that moves (> 1 %
     of the largest translation or rotation; the others are round-off of the two symmetry
-    planes) within 1 % (issue 11).  Measured: at most 0.85 % (heave at T = 7.5 s, near
+    planes) within 1 %.  Measured: at most 0.85 % (heave at T = 7.5 s, near
     its resonance), 0.5 % elsewhere.  The excitation is ramped over 300 s: the Cummins model
     damps the 25 s mooring modes only by the small B(0.25 rad/s), so a sudden start leaves
     a transient that takes thousands of seconds to decay (up to 5 % on surge after 60
@@ -144,7 +146,7 @@ def test_heave_free_decay_of_a_deep_draught_box_matches_a33_b33_at_its_natural_f
     damped frequency and the log decrement of the first two peaks against the one-DOF
     oscillator with A33 and B33 at the natural frequency (omega_n^2 = C33 / (M + A33(omega_n))
     by fixed point on the sweep, omega_d = omega_n sqrt(1 - zeta^2), delta = 2 pi zeta /
-    sqrt(1 - zeta^2)), within 3 % (issue 11).  The one-DOF reference holds where A33 and
+    sqrt(1 - zeta^2)), within 3 %.  The one-DOF reference holds where A33 and
     B33 vary slowly across the resonance: on this deep-draught box, not on the default
     barge (the test above).  Measured: frequency +0.56 %, decrement +0.42 % (2.5 m panels,
     0.05 rad/s step); 2 m panels: +0.53 %, +1.07 %."""
@@ -212,15 +214,15 @@ def test_irregular_sea_needs_cummins_and_the_bem_grid():
     """Bad input names the key: an irregular sea with frequency-domain hydrodynamics, a
     band starting below the BEM grid, a JONSWAP peak outside the band."""
     base = {"sea.model": "jonswap", "simulation.duration": 100.0}
-    with pytest.raises(ConfigError, match=r"\[sea\] model.*cummins"):
-        default_config().with_overrides({**base, "hull.hydrodynamics": "frequency"})
-    with pytest.raises(ConfigError, match=r"omegaMin"):
-        default_config().with_overrides({**base, "hull.hydrodynamics": "cummins", "sea.omegaMin": 0.05})
-    with pytest.raises(ConfigError, match=r"peakPeriod"):
-        default_config().with_overrides({**base, "hull.hydrodynamics": "cummins", "sea.peakPeriod": 40.0})
-    default_config().with_overrides({**base, "hull.hydrodynamics": "cummins"})  # valid
-    with pytest.raises(ConfigError, match=r"\[sea\] model.*cummins"):  # the default hull is the thesis' one
-        default_config().with_overrides(base)
+    with pytest.raises(InputError, match=r"\[sea\] model.*cummins"):
+        check_inputs(default_config().with_overrides({**base, "hull.hydrodynamics": "frequency"}))
+    with pytest.raises(InputError, match=r"omegaMin"):
+        check_inputs(default_config().with_overrides({**base, "hull.hydrodynamics": "cummins", "sea.omegaMin": 0.05}))
+    with pytest.raises(InputError, match=r"peakPeriod"):
+        check_inputs(default_config().with_overrides({**base, "hull.hydrodynamics": "cummins", "sea.peakPeriod": 40.0}))
+    check_inputs(default_config().with_overrides({**base, "hull.hydrodynamics": "cummins"}))  # valid
+    with pytest.raises(InputError, match=r"\[sea\] model.*cummins"):  # the default hull is the thesis' one
+        check_inputs(default_config().with_overrides(base))
 
 
 def test_irregular_excitation_table_interpolates_the_bem(model):
@@ -246,8 +248,8 @@ def test_coupled_run_in_an_irregular_sea_records_the_sea(tmp_path):
     import json
 
     from salacia import runner
-    from salacia.results import open_results
-    from salacia.sea import IrregularSea
+    from salacia.io.results import open_results
+    from salacia.sea.waves import IrregularSea
 
     cfg = default_config().with_overrides({"hull.hydrodynamics": "cummins", "sea.model": "jonswap",
                                            "sea.significantWaveHeight": 1.5, "sea.peakPeriod": 8.0,
@@ -267,7 +269,7 @@ def test_coupled_run_in_an_irregular_sea_records_the_sea(tmp_path):
     assert sea["realised_hs_m"] is None  # 1 s: shorter than two peak periods
     # its figures: the realised against the target spectrum, the hull's response spectra
     # and the radiation fit are drawn (the frequency-hull figures are tested elsewhere)
-    from salacia import neptunus
+    from salacia.post import neptunus
 
     figures, skipped = neptunus.build_figures([neptunus.load_run("jonswap", tmp_path)],
                                               ["sea_spectrum", "hull_response_spectra", "radiation_fit"])

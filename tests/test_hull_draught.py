@@ -1,8 +1,8 @@
-"""The draught-dependent Cummins hull (issue 11 item 3: ``[hull] draughtSets``).
+"""The draught-dependent Cummins hull (``[hull] draughtSets``).
 
 BEM sets at the initial draught, at ``minimumDraught`` and between, plus an empty set at
 zero draught; A_inf, the radiation memory and the wave excitation interpolated linearly in
-the current draught T - q_3 (`salacia.hull.draught_interval`); buoyancy and restoring of the
+the current draught T - q_3 (`salacia.hull.model.draught_interval`); buoyancy and restoring of the
 instantaneous wetted box.
 
 References: at a set's draught the interpolated terms are that set's exactly (the weights
@@ -24,8 +24,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from salacia import hull, leg, radiation
-from salacia.config import ConfigError, default_config, load_config
+from salacia.hull import model as hull
+from salacia.leg import truss as leg
+from salacia.hull import radiation
+from salacia.config import InputError, default_config, load_config
+from salacia.geometrybuilder import check_inputs
 
 M_LEG = leg.leg_mass(leg.LegParameters.from_config(default_config()))
 SETS = {"hull.hydrodynamics": "cummins", "hull.hydrostatics": "wetted_box", "hull.draughtSets": 3,
@@ -208,10 +211,10 @@ def test_hull_lifted_out_of_the_water_keeps_finite_motion_and_loses_its_added_ma
 
 
 def test_draught_sets_need_the_cummins_wetted_box_hull_and_a_smaller_minimum():
-    with pytest.raises(ConfigError, match=r"draughtSets.*cummins"):
-        load_config("config.ini", {"hull.draughtSets": "3", "hull.hydrodynamics": "cummins"})
-    with pytest.raises(ConfigError, match=r"minimumDraught.*below the initial draught"):
-        load_config("config.ini", {**{k: str(v) for k, v in SETS.items()}, "hull.minimumDraught": "6"})
+    with pytest.raises(InputError, match=r"draughtSets.*cummins"):
+        load_config("config.ini", {"hull.draughtSets": "3", "hull.hydrodynamics": "cummins"})  # the schema's rule
+    with pytest.raises(InputError, match=r"minimumDraught.*below the initial draught"):
+        check_inputs(load_config("config.ini", {**{k: str(v) for k, v in SETS.items()}, "hull.minimumDraught": "6"}))
 
 
 @pytest.fixture(scope="module")

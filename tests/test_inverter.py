@@ -9,8 +9,8 @@ active vectors of length 2/3 v_DC; and the volt-second balance of carrier PWM.
 import numpy as np
 import pytest
 
-from salacia import inverter as inv
-from salacia import machine as m
+from salacia.drives import inverter as inv
+from salacia.drives import machine as m
 
 V_DC = 560.0
 A_OP = np.exp(2j * np.pi / 3)

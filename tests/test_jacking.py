@@ -1,4 +1,4 @@
-"""Validation of the leg-and-hull interface (salacia.jacking, docs/theory/jack-house.md, issue 4 items 1-4, 7).
+"""Validation of the leg-and-hull interface (salacia.jackhouse.contacts, docs/theory/jack-house.md).
 
 References: static equilibrium of the hanging leg (weight, symmetry, Newton's third law
 with lever arms), the closed-form gap law, the rigid-leg moment share of docs/theory/jack-house.md as
@@ -11,9 +11,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from salacia import jacking as jk
-from salacia import jack_house_linear
-from salacia import leg, metrics
+from salacia.jackhouse import contacts as jk
+from salacia.jackhouse import linear as jack_house_linear
+from salacia.leg import truss as leg
+from salacia.post import metrics
 from salacia.config import load_config
 
 RNG_SEED = 20240604

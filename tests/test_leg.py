@@ -1,6 +1,6 @@
-"""Validation of the finite-element leg (thesis 2.3-2.7, 5.2.3, App. A; docs/theory/leg.md; issue 2).
+"""Validation of the finite-element leg (thesis 2.3-2.7, 5.2.3, App. A; docs/theory/leg.md).
 
-References, each independent of `salacia.leg`:
+References, each independent of `salacia.leg.truss`:
 - element algebra: symmetry, the six rigid-body fields of a free body (built here), the
   exact mass and rotational inertia of straight members (integrals done here);
 - single chord tube cantilever: the exact Timoshenko frequency equation (the 4×4
@@ -19,8 +19,11 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 from scipy.optimize import brentq
 
-from salacia import geometrybuilder, hull, jacking, leg
-from salacia import jack_house_linear
+from salacia import geometrybuilder
+from salacia.hull import model as hull
+from salacia.jackhouse import contacts as jacking
+from salacia.leg import truss as leg
+from salacia.jackhouse import linear as jack_house_linear
 from salacia.config import load_config
 
 E, NU, RHO = 210e9, 0.3, 7900.0            # steel, thesis Table 5.4
@@ -264,7 +267,7 @@ def test_cantilever_tip_deflection_exact_for_any_mesh():
 
 def test_cantilever_bending_matches_exact_timoshenko():
     # 40 elements: O(h²) shear-strain convergence of the Timoshenko element leaves 2e-6,
-    # 7e-5, 4e-4 on modes 1-3 (measured); tolerance 1e-3 (issue 2).  Both bending planes.
+    # 7e-5, 4e-4 on modes 1-3 (measured); tolerance 1e-3.  Both bending planes.
     f_exact = timoshenko_cantilever_frequencies(E * SEC.I_y, G * SEC.A_s, RHO * SEC.A,
                                                 RHO * SEC.I_y, L_TUBE)
     assert np.all(np.diff(f_exact) > 0) and 21.0 < f_exact[0] < 21.5   # 21.23 Hz: sanity of the root scan
@@ -449,7 +452,7 @@ def held_modes(cfg):
 
 @pytest.fixture(scope="module")
 def held_system(cfg, default_leg):
-    """K, M of the default leg and the jack-house springs built here from salacia.jacking."""
+    """K, M of the default leg and the jack-house springs built here from salacia.jackhouse.contacts."""
     params, geometry, K, M = default_leg
     jp = jacking.JackingParameters.from_config(cfg)
     gp = jacking.GuideParameters.from_config(cfg, jp, m_leg=leg.leg_mass(params))
@@ -467,7 +470,7 @@ def held_system(cfg, default_leg):
 
 def test_held_leg_modes_match_a_dense_reference_solve(held_modes, held_system):
     # eigsh shift-invert against scipy.linalg.eigh on the dense matrices (an independent
-    # solver, springs from salacia.jacking built in the fixture); 1e-9 relative: round-off
+    # solver, springs from salacia.jackhouse.contacts built in the fixture); 1e-9 relative: round-off
     modes, _, _ = held_modes
     K, M, Ki = held_system
     w2 = sla.eigh((K + Ki).toarray(), M.toarray(), eigvals_only=True)[:8]

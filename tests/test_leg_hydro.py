@@ -1,10 +1,10 @@
-"""Hydrodynamic loads on the leg and spudcan, gravity's geometric stiffness (issue 12).
+"""Hydrodynamic loads on the leg and spudcan, gravity's geometric stiffness.
 
 References, each independent of the code under test:
 - Morison: the closed-form depth integrals of the Airy kinematics on a fixed vertical
   cylinder (∫ cosh kz dz, ∫ cosh² kz dz), finite and deep water; the drag and added-mass
   force of a cylinder moving in still water, written out here;
-- the sea model's own kernels (`salacia.sea`) for the compiled kinematics;
+- the sea model's own kernels (`salacia.sea.waves`) for the compiled kinematics;
 - spudcan: the thin-disc limits (8/3) ρ r³ and (16/45) ρ r⁵ (Lamb 1932 §108, DNV-RP-C205
   Table A-2), DNV-RP-C205 Table A-2's C_A = 0.62 of a vertical cylinder (b/2a = 1.2) moving
   across its axis, the squeeze-flow (lubrication) limits π ρ r⁴/(8 g) in heave and
@@ -23,9 +23,12 @@ import pytest
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
-from salacia import jacking, leg, plant, sea, triton
-from salacia import jack_house_linear
-from salacia import leg_hydro as lh
+from salacia import plant, triton
+from salacia.jackhouse import contacts as jacking
+from salacia.leg import truss as leg
+from salacia.sea import waves as sea
+from salacia.jackhouse import linear as jack_house_linear
+from salacia.leg import hydro as lh
 from salacia.config import load_config
 from salacia.geometrybuilder import build_model
 
@@ -63,7 +66,7 @@ def _forces(el, vel, t, wc, z_top, current=(0.0, 0.0, 1 / 7, False), loop=False)
 
 def test_compiled_kinematics_equal_the_sea_models_kernels():
     """`point_kinematics` (the compiled loop's form) and `wave_kinematics_kernel` equal the
-    regular-wave kernels of `salacia.sea` and the irregular-sea kernels, to round-off."""
+    regular-wave kernels of `salacia.sea.waves` and the irregular-sea kernels, to round-off."""
     s = sea.SeaState(water_depth=40.0, wave_height=2.5, wave_period=8.0, wave_phase=0.7,
                      wave_direction=math.radians(30.0))
     wc = lh.WaveComponents.from_sea_state(s)
@@ -614,7 +617,7 @@ def test_results_hydrodynamic_loads_in_a_uniform_current_match_the_drag_formula(
     leg's mass matrix at its initial gap.  Tolerance 1e-3: the reference is the undeformed
     geometry, the run's the static equilibrium (deflections of millimetres on 75 m)."""
     from salacia import runner
-    from salacia.results import LEG_HYDRO_SERIES, open_results
+    from salacia.io.results import LEG_HYDRO_SERIES, open_results
 
     u_c, rho = 1.0, 1025.0
     cfg = load_config(ROOT / "config.ini", {"leg.hydrodynamics": "morison", "leg.currentSpeed": u_c,

@@ -12,7 +12,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
-from salacia import machine as m
+from salacia.drives import machine as m
 from salacia.config import MachineConfig, load_config
 
 V_LL, F_E = m.KRAUSE_V_LL, m.KRAUSE_F
@@ -72,7 +72,7 @@ def krause_run():
 
 
 def _thevenin_torque(p, v_ll, f_e, s):
-    """Fitzgerald eq. 6.33, written independently of machine.py's circuit code."""
+    """Fitzgerald eq. 6.33, written independently of salacia/drives/machine.py's circuit code."""
     w = 2 * np.pi * f_e
     x_ls, x_lr, x_m = w * p.L_ls, w * p.L_lr, w * p.L_m
     v1 = v_ll / np.sqrt(3.0)
@@ -106,7 +106,7 @@ def test_krause_load_step_settles_to_equivalent_circuit(krause, krause_run):
                   1e-6, 0.04, xtol=1e-15)
     ss = m.steady_state(krause, V_LL, F_E, s_ss)
     end = krause_run.isel(time=-1)
-    # issue 5: within 0.1 %; measured after 1.5 s: slip 1e-6, current 1e-6 relative
+    # Tolerance 0.1 %; measured after 1.5 s: slip 1e-6, current 1e-6 relative
     assert abs(float(end["slip"]) / s_ss - 1.0) < 1e-3
     assert abs(float(end["stator_current_rms"]) / float(ss.stator_current) - 1.0) < 1e-3
     assert abs(float(end["torque"]) / m.KRAUSE_T_B - 1.0) < 1e-3
@@ -120,7 +120,7 @@ def test_krause_breakdown_matches_quasi_static_sweep_peak(krause):
     slips = np.linspace(0.5 * s_max, 1.5 * s_max, 21)
     omega_m = (1.0 - slips) * OMEGA_E / 2.0
     tau = m.torque_speed_quasi_static(krause, V_LL, F_E, omega_m, t_settle=0.6)
-    # issue 5: 1 %; the grid step (5 % of s_max) bounds the peak error to ≈ 0.1 %, measured 3e-6
+    # Tolerance 1 %; the grid step (5 % of s_max) bounds the peak error to ≈ 0.1 %, measured 3e-6
     assert abs(tau.max() / t_max - 1.0) < 1e-2
     assert abs(slips[np.argmax(tau)] / s_max - 1.0) <= 0.05 + 1e-12
     # each held-speed point is the steady state: flux transients decay as e^{−18 t}, so
@@ -180,7 +180,7 @@ def test_estimation_round_trip(case, loss_ratio):
     sheet = _datasheet_from_parameters(true, v_ll, f_e, s_n, loss_torque=loss)
     est = m.estimate_parameters(sheet, J=true.J, loss_torque_ratio=loss_ratio)
     for name in ("R_s", "R_r", "L_ls", "L_lr", "L_m"):
-        # issue 5: 1e-6; a consistent sheet has zero residual, the solver stops near 1e-12
+        # Tolerance 1e-6; a consistent sheet has zero residual, the solver stops near 1e-12
         assert abs(getattr(est.params, name) / getattr(true, name) - 1.0) < 1e-6, name
     assert est.params.poles == true.poles
     assert abs(est.loss_torque / loss - 1.0) < 1e-9 if loss else est.loss_torque == 0.0

@@ -1,4 +1,4 @@
-"""salacia.metrics: the one definition of each derived quantity of summary.json and the
+"""salacia.post.metrics: the one definition of each derived quantity of summary.json and the
 figures, against hand-computable references."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from salacia import metrics
-from salacia.results import RUN_SERIES
+from salacia.post import metrics
+from salacia.io.results import RUN_SERIES
 
 
 # --------------------------------------------------------------------------- seabed contact

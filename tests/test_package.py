@@ -24,3 +24,24 @@ def test_numba_cache_folder_per_source_version(tmp_path):
     assert _cache_dir(env) == folder  # same sources, same folder
     env["NUMBA_CACHE_DIR"] = str(tmp_path / "mine")
     assert _cache_dir(env) == tmp_path / "mine"
+
+
+def test_numba_cache_hash_covers_the_subpackages(tmp_path):
+    """An edit of a compiled module inside a room (salacia/jackhouse/contacts.py, whose kernels
+    plant's right-hand side links) gives a new cache folder; an edit of a module without
+    compiled code (a figure) keeps it."""
+    import shutil
+
+    from salacia import compiled_sources_digest
+
+    copy = tmp_path / "salacia"
+    shutil.copytree(ROOT / "salacia", copy, ignore=shutil.ignore_patterns("__pycache__"))
+    before = compiled_sources_digest(copy)
+    assert compiled_sources_digest(ROOT / "salacia") == before
+    figures = copy / "study" / "figures.py"
+    figures.write_text(figures.read_text() + "\n# an edit without compiled code\n")
+    assert compiled_sources_digest(copy) == before
+    nested = copy / "jackhouse" / "contacts.py"
+    assert b"jitable" in nested.read_bytes()
+    nested.write_text(nested.read_text() + "\n# an edit of a compiled module in a subpackage\n")
+    assert compiled_sources_digest(copy) != before

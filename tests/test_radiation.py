@@ -1,4 +1,4 @@
-"""Radiation memory (salacia.radiation): Cummins kernel, Ogilvie relation, state-space fit.
+"""Radiation memory (salacia.hull.radiation): Cummins kernel, Ogilvie relation, state-space fit.
 
 References: a second-order kernel known in closed form (K(t), B(w) and A(w) - A_inf
 analytic), a triangle B(w) whose cosine transform is exact, Ogilvie's relation on the
@@ -16,9 +16,10 @@ import math
 import numpy as np
 import pytest
 
-from salacia import hull, leg
+from salacia.hull import model as hull
+from salacia.leg import truss as leg
 from salacia.config import default_config
-from salacia.radiation import (RadiationRealisation, consistent_added_mass_inf, fit_radiation,
+from salacia.hull.radiation import (RadiationRealisation, consistent_added_mass_inf, fit_radiation,
                                ogilvie_added_mass, retardation_functions)
 
 M_LEG = leg.leg_mass(leg.LegParameters.from_config(default_config()))  # as tests/test_hull_cummins.py

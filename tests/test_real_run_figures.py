@@ -1,5 +1,5 @@
-"""visualiser.py and animator.py on a real (short) coupled run, not only the synthetic one
-(issue 7: "tests run a short simulation (a few seconds) and check every figure")."""
+"""visualiser.py and animator.py on a real (short) coupled run, not only the synthetic one:
+a simulation of a few seconds, and every figure checked."""
 
 import pytest
 from PIL import Image

@@ -1,7 +1,7 @@
-"""Reliability under bad input and faults (issue 16): build-time input errors, drive trips,
+"""Reliability under bad input and faults: build-time input errors, drive trips,
 interrupts during the build, a full disk, and the exit status of solver.py.
 
-Each test names the failure of issue 16 it covers.  Runs use the V/Hz drive at 2 kHz
+Each test names the failure it guards against.  Runs use the V/Hz drive at 2 kHz
 (the law does not matter here) and short durations; the model is built once per module
 (BEM from the cache in .cache/bem).
 """
@@ -22,8 +22,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from salacia import protection, results, runner, triton
-from salacia.config import ConfigError, load_config
+from salacia import runner, triton
+from salacia.drives import protection
+from salacia.io import progress, results
+from salacia.config import InputError, load_config
 from salacia.geometrybuilder import build_model
 from salacia.plant import RunOptions
 from tests.test_results_cf import check_cf
@@ -67,14 +69,14 @@ def _truncated_curves(tmp_path):
     ("hull.panelSize", "0.05", ["[hull] panelSize = 0.05", "would not fit this machine", "finest panelSize"]),
 ])
 def test_build_time_input_error_is_one_line_and_leaves_no_folder(tmp_path, key, value, words):
-    # Reference: issue 16 item 2 — these were 7-12-frame tracebacks leaving an orphan run
-    # folder (and panelSize 0.05 meshed a 12 TB BEM for minutes); now a ConfigError found
-    # while the model is built, before any folder exists
+    # Reference: each is one InputError line, found while the model is built and before any
+    # run folder exists: no traceback, no orphan folder (and panelSize 0.05 is refused
+    # before it meshes a 12 TB BEM for minutes)
     value = value.format(tmp=tmp_path, truncated=_truncated_curves(tmp_path) if "truncated" in value else "")
     cfg = load_config(CONFIG, {**FAST, key: value})
     out = tmp_path / "out"
     t0 = time.perf_counter()
-    with pytest.raises(ConfigError) as info:
+    with pytest.raises(InputError) as info:
         runner.run_simulation(cfg, output_dir=out, progress=False)
     message = str(info.value)
     assert len(message.splitlines()) == 1, message
@@ -100,8 +102,8 @@ def test_solver_build_error_is_one_line_rc2_and_no_folder(tmp_path):
     ("simulation.legHandlingVelocity=-0.1", ["legHandlingVelocity", "v_max = r_p ω_n / n_g"]),
 ])
 def test_solver_refuses_a_drive_that_cannot_work(tmp_path, setting, words):
-    # Reference: issue 16 item 3 (DTC at 1 Hz ran to "complete": true with rotor -46 000 rad/s,
-    # 6 700 A) and item 6 (-0.1 m/s saturated the drive at 0.017 m/s without a word)
+    # Reference: DTC at 1 Hz would run to "complete": true with rotor -46 000 rad/s, 6 700 A;
+    # -0.1 m/s would saturate the drive at 0.017 m/s without a word
     args = ["--set", setting] if "samplingFrequency" in setting else [*FAST_ARGS, "--set", setting]
     res = _solver("--duration", "0.05", "--output-dir", str(tmp_path / "out"), *args)
     assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
@@ -112,7 +114,7 @@ def test_solver_refuses_a_drive_that_cannot_work(tmp_path, setting, words):
 
 
 def test_refused_run_id_and_unusable_output_folder_are_one_line(tmp_path):
-    # Reference: issue 16 item 6 — refused run ids and unreadable output dirs were tracebacks
+    # Reference: a refused run id and an unusable output folder are one line each, no traceback
     (tmp_path / "out" / "taken").mkdir(parents=True)
     res = _solver("--run-id", "taken", "--output-dir", str(tmp_path / "out"), *FAST_ARGS)
     assert res.returncode == 2 and "Traceback" not in res.stderr and "exists" in res.stderr, res.stderr
@@ -128,12 +130,12 @@ def test_refused_run_id_and_unusable_output_folder_are_one_line(tmp_path):
 
 
 def test_default_trip_limits_are_the_data_sheet_ratios(model):
-    # Reference: salacia.protection — 5 × √2 × 98 A = 693.0 A, between the current at breakdown
+    # Reference: salacia.drives.protection — 5 × √2 × 98 A = 693.0 A, between the current at breakdown
     # slip (machine.steady_state: 517.8 A peak) and at locked rotor (764.9 A); 1.5 × 4π 50/4 =
     # 235.62 rad/s; 1.2 × breakdown 1001.9 N m (machine.breakdown at 400 V, 50 Hz) = 1202.3 N m.
     # Exact peaks of 300 s default-case runs (measured): DTC 234 A, 164 rad/s, 0.62 × breakdown;
     # vhz_closed 438 A, 0.93 × breakdown; vhz_open 421 A, 0.85 ×: none may trip (margin >= 1.25).
-    from salacia import machine
+    from salacia.drives import machine
 
     sim = triton.Simulation(load_config(CONFIG, FAST), model, RunOptions())
     lim = protection.limits_from_config(sim.cfg, model, sim.layout)
@@ -174,10 +176,9 @@ def test_check_output_names_the_machine_what_and_when():
 
 
 def test_forced_overcurrent_trips_the_run(model, tmp_path):
-    # Reference: issue 16 item 3 — nonsense was marked complete; a drive past its current
-    # limit now stops the run: complete false, which machine, what, when.  Forced: the limit
-    # at 1.0 × the rated peak (138.6 A), which the V/Hz start exceeds within 0.5 s (measured:
-    # at 0.25 s).
+    # Reference: a drive past its current limit stops the run: complete false, which machine,
+    # what, when.  Forced: the limit at 1.0 × the rated peak (138.6 A), which the V/Hz start
+    # exceeds within 0.5 s (measured: at 0.25 s).
     cfg = load_config(CONFIG, {**FAST, "protection.overcurrentRatio": "1.0", "simulation.duration": "0.5"})
     res = runner.run_simulation(cfg, run_id="oc", output_dir=tmp_path, progress=False, model=model)
     assert not res.complete and res.outcome == "tripped" and res.exit_code == 3
@@ -264,8 +265,8 @@ def test_trip_record_names_the_first_sample_and_worst_machine():
 
 
 def test_leg_driven_past_the_rack_end_stops(tmp_path):
-    # Reference: issue 16 item 3 — over 20 s the leg travelled 65 m past the end of the rack
-    # with pinion_in_contact 18/18 (the jack-house check ran at build only).  Here the top
+    # Reference: a leg driven past the end of its rack stops the run; checked at build only, it
+    # would travel 65 m past the end in 20 s with pinion_in_contact 18/18.  Here the top
     # pinion level sits 15 mm below the chords' end (43.54 m above the keel at 35.345 m: the
     # chords end at 78.9 m); at 0.015 m/s it reaches the end after ≈ 1 s; the check at every
     # accepted mechanics step (protection.trip_at_step) gives the trip time, and the run stops
@@ -303,8 +304,8 @@ def sim(model):
                               "likely cause: rack-pinion mesh"]),
 ])
 def test_diagnosis_blames_the_absurd_block_not_the_turning_rotor(sim, block, entry, value, words):
-    # Reference: issue 16 item 6 — the diagnosis blamed the largest |state|, usually a rotor
-    # angle, which grows without bound in normal operation.  At t = 1000 s the rotors have
+    # Reference: the largest |state| is usually a rotor angle, which grows without bound in
+    # normal operation, so the diagnosis must not blame it.  At t = 1000 s the rotors have
     # turned 9.3e4 rad (93 rad/s, the lowering speed: normal); one entry is absurd (hull heave
     # speed 1 km/s, a stator flux of 50 Wb, a pinion at 5 rad/s = 100 × its synchronous speed):
     # the largest |state| is still the rotor angle, the diagnosis names the absurd entry
@@ -340,7 +341,7 @@ def test_diagnosis_of_a_sane_state_stays_within_its_scales(sim):
 
 
 def test_sigint_during_the_build_stops_at_once_without_traceback(tmp_path):
-    # Reference: issue 16 item 4 — Ctrl-C waited for the 10-12 s build.  SIGINT ≈ 2 s after
+    # Reference: Ctrl-C does not wait for the 10-12 s build.  SIGINT ≈ 2 s after
     # the start (imports or the build): exit status 130, no traceback, and no orphan folder
     # (or, if the build was already done, a folder with an honest summary).
     out = tmp_path / "out"
@@ -367,11 +368,11 @@ def test_sigint_during_the_build_stops_at_once_without_traceback(tmp_path):
 
 
 def test_second_signal_exits_at_once():
-    # Reference: issue 16 item 4 — a second Ctrl-C did not force an exit.  The guard of a
+    # Reference: a second Ctrl-C forces an exit.  The guard of a
     # running integration only records the first signal; the second exits with 128 + 2.
     code = textwrap.dedent("""
         import os, signal, sys, time
-        from salacia.interrupts import SignalGuard
+        from salacia.io.interrupts import SignalGuard
         g = SignalGuard(raising=False).install()
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(0.05)
@@ -391,8 +392,8 @@ def test_second_signal_exits_at_once():
 
 
 def test_disk_full_stops_cleanly_with_a_summary(model, tmp_path, monkeypatch):
-    # Reference: issue 16 item 5 — disk full crashed with chained tracebacks and a segfault
-    # (rc 139), no summary.json.  A flush that fails with ENOSPC now stops the run: the
+    # Reference: a full disk must not crash the run (chained tracebacks, a segfault with rc
+    # 139, no summary.json).  A flush that fails with ENOSPC stops the run: the
     # summary says why, results.nc stays readable, exit status 4.
     real_flush = results.ResultsWriter.flush
     calls = {"n": 0}
@@ -432,9 +433,9 @@ class _FullDisk:
 
 
 def test_failed_netcdf_write_keeps_the_file_readable_to_its_last_flush(tmp_path):
-    # Reference: issue 16 item 5 and results.ResultsWriter — netCDF raises RuntimeError("No space
+    # Reference: results.ResultsWriter — netCDF raises RuntimeError("No space
     # left on device"); the writer raises OutputWriteError(ENOSPC), lets go of the file without a
-    # second close (which crashed), and sets the header's record count back to the last flush.
+    # second close (which would crash), and sets the header's record count back to the last flush.
     series = {"x": results.Series(("n",), "m", "test")}
     w = results.ResultsWriter(tmp_path / "r.nc", {"n": np.arange(3)}, {}, series, {"run_id": "t"})
     w.append(np.array([0.0, 0.1]), {"x": np.ones((2, 3))})
@@ -460,7 +461,7 @@ def test_bem_estimate_and_the_finest_panel_that_fits():
     # Reference: hull.bem_resource_estimate — N = n_x n_y + 2 n_z (n_x + n_y) (1 m: 60 × 20 × 5 →
     # 2000 panels), memory 36 N² B + 50 MB (fitted: +181 MB at 2000, +651 MB at 4204, +2266 MB at
     # 8000 panels measured), time 2.6 s (N/2000)²
-    from salacia import hull
+    from salacia.hull import model as hull
 
     est = hull.bem_resource_estimate(60.0, 20.0, 4.878, 1.0)
     assert est.panels == 2000 and est.resolution == (60, 20, 5)
@@ -475,12 +476,12 @@ def test_bem_estimate_and_the_finest_panel_that_fits():
 
 
 def test_progress_in_a_log_file_is_throttled(tmp_path):
-    # Reference: issue 16 — in a non-TTY log the bar wrote a line per update; now one per 5 s
+    # in a non-TTY log a bar writing a line per update would flood it: one line per 5 s
     with open(tmp_path / "log", "w") as f:
-        assert runner.progress_mininterval(f) == runner.PROGRESS_LOG_INTERVAL == 5.0
+        assert progress.mininterval(f) == progress.LOG_INTERVAL == 5.0
 
     class Tty:
         def isatty(self):
             return True
 
-    assert runner.progress_mininterval(Tty()) == 0.1
+    assert progress.mininterval(Tty()) == 0.1

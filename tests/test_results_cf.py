@@ -1,4 +1,4 @@
-"""results.nc follows the CF conventions (issue 16): a real CF checker on a solver run's
+"""results.nc follows the CF conventions: a real CF checker on a solver run's
 file, and the attributes we set checked rule by rule.
 
 The checker is the IOOS ``compliance-checker`` (its ``cf:1.10`` suite; a pip package of the
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from salacia import results
+from salacia.io import results
 from tests._synthetic_run import write_synthetic_run
 
 ROOT = Path(__file__).resolve().parents[1]

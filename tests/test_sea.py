@@ -1,4 +1,4 @@
-"""Validation of the sea models (thesis 3.5.2.2, eqs. 3.9-3.11; docs/theory/sea.md; issue 11).
+"""Validation of the sea models (thesis 3.5.2.2, eqs. 3.9-3.11; docs/theory/sea.md).
 
 References are closed forms (deep- and shallow-water limits of the dispersion
 relation) and the boundary-value problem the potential must satisfy, checked by
@@ -17,8 +17,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from salacia.config import ConfigError, default_config
-from salacia.sea import (
+from salacia.config import InputError, default_config
+from salacia.geometrybuilder import check_inputs
+from salacia.sea.waves import (
     IrregularSea,
     SeaDiscretisationWarning,
     SeaState,
@@ -264,7 +265,7 @@ OMEGA_P = 2.0 * math.pi / TP
 
 
 def _dnv_jonswap_written_here(omega, hs, tp, gamma):
-    # DNV-RP-C205 §3.5.5.1-3.5.5.4 typed from the standard, independently of salacia.sea:
+    # DNV-RP-C205 §3.5.5.1-3.5.5.4 typed from the standard, independently of salacia.sea.waves:
     # S_PM = 5/16 Hs^2 wp^4 w^-5 exp(-5/4 (w/wp)^-4), S_J = A_g S_PM g^exp(-0.5((w-wp)/(s wp))^2),
     # A_g = 1 - 0.287 ln g, s = 0.07 (w <= wp), 0.09 (w > wp)
     w = np.asarray(omega, dtype=float)
@@ -635,9 +636,17 @@ def test_spectrum_file_gives_the_tabulated_sea(tmp_path):
 # --------------------------------------------------------------------------- config
 
 
+def _checked(overrides):
+    """The default config with ``overrides``, through the schema and the sub-models' checks
+    (`geometrybuilder.check_inputs`, as solver.py does before a run)."""
+    cfg = default_config().with_overrides(overrides)
+    check_inputs(cfg)
+    return cfg
+
+
 def _problems(overrides):
-    with pytest.raises(ConfigError) as exc_info:
-        default_config().with_overrides(overrides)
+    with pytest.raises(InputError) as exc_info:
+        _checked(overrides)
     return exc_info.value, {(section, key) for section, key, _, _ in exc_info.value.problems}
 
 
@@ -660,7 +669,7 @@ def test_irregular_sea_needs_the_cummins_hull():
     assert thesis.with_overrides({"sea.model": "regular"}).hull.hydrodynamics == "frequency"
     exc, found = _problems({"sea.model": "jonswap"})  # the default hull is the thesis' one
     assert found == {("sea", "model")}
-    cfg = default_config().with_overrides({"sea.model": "jonswap", "hull.hydrodynamics": "cummins"})
+    cfg = _checked({"sea.model": "jonswap", "hull.hydrodynamics": "cummins"})
     assert cfg.sea.model == "jonswap" and cfg.hull.hydrodynamics == "cummins"
 
 
@@ -720,7 +729,7 @@ def test_missing_or_empty_band_spectrum_file_is_a_config_error(tmp_path):
     exc, found = _problems({"sea.model": "spectrum", "sea.spectrumFile": str(path)})
     assert ("sea", "spectrumFile") in found and "no energy" in str(exc)
     good = _write_spectrum(tmp_path, "# a comment\nomega [rad/s], S [m^2 s/rad]\n\n0.5, 0.0\n0.8, 1.0\n1.5, 0.0\n", "ok.csv")
-    cfg = default_config().with_overrides({**CUMMINS, "sea.model": "spectrum", "sea.spectrumFile": str(good)})
+    cfg = _checked({**CUMMINS, "sea.model": "spectrum", "sea.spectrumFile": str(good)})
     assert cfg.sea.spectrum_file == str(good)  # a valid file loads on the Cummins hull
     exc, found = _problems({"sea.model": "spectrum", "sea.spectrumFile": str(good), "hull.hydrodynamics": "frequency"})
     assert found == {("sea", "model")}  # on the frequency-domain hull: only the coupling refusal
@@ -729,16 +738,16 @@ def test_missing_or_empty_band_spectrum_file_is_a_config_error(tmp_path):
 def test_load_time_warnings_repeat_period_and_band():
     # 2 pi n/(w_max - w_min) = 22 s < duration 300 s: warned (a warning, the config loads)
     with pytest.warns(SeaDiscretisationWarning, match="repeats after"):
-        default_config().with_overrides({**CUMMINS, "sea.model": "jonswap", "sea.nComponents": 10})
+        _checked({**CUMMINS, "sea.model": "jonswap", "sea.nComponents": 10})
     # 0.2-1.0 rad/s holds 62 % of m0 for Tp = 8 s: warned
     with pytest.warns(SeaDiscretisationWarning, match="of the spectrum's m0"):
-        default_config().with_overrides({**CUMMINS, "sea.model": "jonswap", "sea.omegaMax": 1.0})
+        _checked({**CUMMINS, "sea.model": "jonswap", "sea.omegaMax": 1.0})
     # ... also where the config is refused (here: the frequency-domain hull)
     with pytest.warns(SeaDiscretisationWarning, match="repeats after"):
         _problems({"sea.model": "jonswap", "sea.nComponents": 10, "hull.hydrodynamics": "frequency"})
     with warnings.catch_warnings():  # the defaults: 2 pi/dw = 449 s > 300 s, band holds > 99 %
         warnings.simplefilter("error")
-        default_config().with_overrides({**CUMMINS, "sea.model": "jonswap"})
+        _checked({**CUMMINS, "sea.model": "jonswap"})
 
 
 def test_sea_state_description_reports_the_configured_and_realised_sea():
@@ -749,7 +758,7 @@ def test_sea_state_description_reports_the_configured_and_realised_sea():
     two peak periods; a regular sea gives H and T."""
     from dataclasses import replace
 
-    from salacia.sea import dnv_peak_enhancement, sea_state_description
+    from salacia.sea.waves import dnv_peak_enhancement, sea_state_description
 
     cfg = replace(default_config(), sea=replace(default_config().sea, model="jonswap", significant_wave_height=1.5,
                                                 peak_period=8.0, n_components=2000))

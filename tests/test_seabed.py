@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from salacia import seabed as sb
-from salacia import seabed_curves as sbc
-from salacia.config import ConfigError, load_config
+from salacia.seabed import laws as sb
+from salacia.seabed import curves as sbc
+from salacia.config import InputError, load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 CURVES = ROOT / "seabed_curves"
@@ -49,7 +49,7 @@ def test_params_from_default_config():
     assert len(params.kernel_args()) == 14 and len(params.history_args()) == 7
     # a soil mismatch between config and curve header is refused, naming the key
     bad = load_config(ROOT / "config.ini", overrides={"seabed.shearModulus": 3.0e7})
-    with pytest.raises(ConfigError, match="shearModulus"):
+    with pytest.raises(InputError, match="shearModulus"):
         sb.SeabedParams.from_config(bad)
 
 

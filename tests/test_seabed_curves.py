@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from salacia import seabed_curves as sbc
+from salacia.seabed import curves as sbc
 
 ROOT = Path(__file__).resolve().parents[1]
 CURVES = ROOT / "seabed_curves"
@@ -148,7 +148,7 @@ def test_lateral_branches_follow_elastic_footing_stiffness_then_cap():
 
 def _readme_commands():
     text = (CURVES / "README.md").read_text(encoding="utf-8")
-    return re.findall(r"python -m salacia\.seabed_curves generate [^\n`;]*", text)
+    return re.findall(r"python -m salacia\.seabed\.curves generate [^\n`;]*", text)
 
 
 @pytest.mark.parametrize("soil", sorted(sbc.SOILS))
@@ -161,7 +161,7 @@ def test_shipped_curves_equal_the_documented_generator_command(soil, tmp_path, m
     shipped = sbc.load_curves(CURVES / soil)
     command = shipped.metadata["command"]
     assert command in [c.strip() for c in _readme_commands()], command
-    args = command.split()[3:]  # after "python -m salacia.seabed_curves"
+    args = command.split()[3:]  # after "python -m salacia.seabed.curves"
     assert args[args.index("--out") + 1] == f"seabed_curves/{soil}"
     monkeypatch.chdir(tmp_path)
     assert sbc.main(args) == 0
@@ -203,7 +203,7 @@ def test_generator_command_line_runs_as_module(tmp_path):
     import sys
 
     out = tmp_path / "clay"
-    res = subprocess.run([sys.executable, "-m", "salacia.seabed_curves", "generate", "--soil", "soft_clay",
+    res = subprocess.run([sys.executable, "-m", "salacia.seabed.curves", "generate", "--soil", "soft_clay",
                           "--out", str(out), "--n-points", "21", "--p-max", "5"],
                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert res.returncode == 0, res.stderr
@@ -265,7 +265,7 @@ BAD_EDITS = {
 
 @pytest.mark.parametrize("case", sorted(BAD_EDITS))
 def test_bad_csv_raises_error_naming_file_and_line(case, tmp_path):
-    # Reference: issue 4 item 5 — the error names the file and the offending line
+    # Reference: the error names the file and the offending line
     folder = _write_set(tmp_path / "set")
     sbc.load_curves(folder)  # the untouched set loads
     kind, edit, words = BAD_EDITS[case]
@@ -287,7 +287,7 @@ def test_mixed_generations_are_rejected(tmp_path):
         sbc.load_curves(a)
 
 
-# --------------------------------------------------------------------------- issue 16: incomplete files
+# --------------------------------------------------------------------------- incomplete files
 
 
 def _copy_shipped(tmp_path, soil="medium_dense_sand"):
@@ -299,8 +299,8 @@ def _copy_shipped(tmp_path, soil="medium_dense_sand"):
 
 
 def test_truncated_vertical_curve_cannot_load(tmp_path):
-    # Reference: issue 16 item 1 — seabedVertical.csv cut after 89 of its 401 rows loaded
-    # with rc 0 and the extrapolated slope turned the seabed force into tension.  The header
+    # Reference: a seabedVertical.csv cut after 89 of its 401 rows must not load: the
+    # extrapolated slope would turn the seabed force into tension.  The header
     # declares n_points=401: a file holding fewer rows is refused, naming file and line.
     folder = _copy_shipped(tmp_path)
     path = folder / sbc.FILE_NAMES["vertical"]

@@ -1,7 +1,7 @@
-"""Validation of the combined V–H–M yield-surface model of the spudcan (issue 13 item 1).
+"""Validation of the combined V–H–M yield-surface model of the spudcan.
 
 References: the yield surfaces of Martin & Houlsby (2001) Model B (clay) and Houlsby &
-Cassidy (2002) Model C (sand), salacia.seabed_yield.SURFACES; the elastic footing
+Cassidy (2002) Model C (sand), salacia.seabed.yield_surface.SURFACES; the elastic footing
 stiffness K_V, K_H, K_M (ISO 19905-1 A.9.3 / SNAME 5-5A eq. 5.5–5.7); the penetration
 curves shipped in seabed_curves/ as the hardening law; plasticity theory for the
 elastic, monotonic and dissipative properties; the Python kernels for the compiled ones.
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from salacia import seabed_curves as sbc
-from salacia import seabed_yield as sy
+from salacia.seabed import curves as sbc
+from salacia.seabed import yield_surface as sy
 
 ROOT = Path(__file__).resolve().parents[1]
 CURVES = ROOT / "seabed_curves"

@@ -1,5 +1,5 @@
-"""The yield-surface seabed (`salacia.seabed_yield`) coupled into the vessel (issue 13
-item 1): the plant's spudcan reaction is the kernel's at the tip, and a preloaded leg
+"""The yield-surface seabed (`salacia.seabed.yield_surface`) coupled into the vessel: the
+plant's spudcan reaction is the kernel's at the tip, and a preloaded leg
 standing on it follows the hardening law V = V_c(w_p), w = w_p + V/K_V(w_p) (K_V of the
 contact diameter D(w_p) of the conical underside)."""
 
@@ -11,7 +11,7 @@ import pytest
 from salacia.config import default_config
 from salacia.geometrybuilder import build_model
 from salacia.plant import RunOptions, spudcan_reaction, observed_leg_state
-from salacia.seabed_yield import YH_WP, yield_surface_reaction
+from salacia.seabed.yield_surface import YH_WP, yield_surface_reaction
 from salacia.statics import static_equilibrium
 from salacia.triton import Simulation
 

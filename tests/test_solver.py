@@ -1,4 +1,4 @@
-"""solver.py end to end (issue 6): run folder, outputs, Ctrl-C, bad --set."""
+"""solver.py end to end: run folder, outputs, Ctrl-C, bad --set."""
 
 import json
 import signal
@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from salacia.results import new_run_dir, open_results
+from salacia.io.results import new_run_dir, open_results
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST_CASE = ["--set", "control.law=vhz_closed", "--set", "control.samplingFrequency=2000"]
@@ -82,7 +82,7 @@ def test_sigint_leaves_a_readable_incomplete_run(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 130, err  # 128 + SIGINT (issue 16: signal stops and divergence no longer share 1)
+    assert proc.returncode == 130, err  # 128 + SIGINT, apart from a divergence's or a trip's 3
     summary = json.loads((tmp_path / "killed" / "summary.json").read_text())
     assert summary["complete"] is False
     assert "SIGINT" in summary["stop_reason"]

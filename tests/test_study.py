@@ -1,5 +1,5 @@
-"""Studies (salacia/study.py, salacia/study_runner.py, salacia/study_results.py, study.py,
-salacia/study_figures.py).
+"""Studies (salacia/study/definition.py, salacia/study/runner.py, salacia/study/results.py, study.py,
+salacia/study/figures.py).
 
 Real runs use tiny cases (0.05-0.2 s simulated, vhz_closed at 2 kHz): a case costs
 the model build, and each fresh worker process ~10 s of numba compilation first.
@@ -24,10 +24,10 @@ import pytest
 import xarray as xr
 
 import study as study_cli
-from salacia import study as st
-from salacia.study_figures import build_study_figures, make_study_figures
-from salacia.study_results import study_dataset, write_dataset_atomic
-from salacia.study_runner import CaseOutcome, read_complete_summary, read_json_or_none
+from salacia.study import definition as st
+from salacia.study.figures import build_study_figures, make_study_figures
+from salacia.study.results import study_dataset, write_dataset_atomic
+from salacia.study.runner import CaseOutcome, read_complete_summary, read_json_or_none
 
 ROOT = Path(__file__).resolve().parents[1]
 PY = str(ROOT / ".venv" / "bin" / "python") if (ROOT / ".venv" / "bin" / "python").exists() else sys.executable
@@ -78,7 +78,7 @@ def test_bad_study_file_fails_before_any_case(tmp_path, capsys, body, key):
 
 
 @pytest.mark.parametrize("body, words", [
-    # DTC at 1 Hz (issue 16 item 3: ran to "complete": true with 6 700 A); its bound is 2025 Hz
+    # DTC at 1 Hz (would run to "complete": true with 6 700 A); its bound is 2025 Hz
     ("[cases]\nok = sea.waveHeight=1.0\nslow = control.law=dtc | control.samplingFrequency=1\n",
      ["case 'slow'", "[control] samplingFrequency = 1.0", "too low for DTC", "f_s >= 2025 Hz"]),
     ("[grid]\ncontrol.samplingFrequency = 2000, 500\n",
@@ -87,7 +87,7 @@ def test_bad_study_file_fails_before_any_case(tmp_path, capsys, body, key):
      ["case 'fast'", "[simulation] legHandlingVelocity = -0.1", "v_max = r_p ω_n / n_g"]),
 ])
 def test_study_case_refused_by_the_run_checks_fails_before_any_case(tmp_path, capsys, body, words):
-    # Reference: salacia.config.check_run, which solver.py applies before a run: a study case
+    # Reference: salacia.geometrybuilder.check_run, which solver.py applies before a run: a study case
     # it would refuse stops the whole study up front, one line naming the case and key, rc 2
     # (load_config alone accepts these values)
     path = write_study(tmp_path, "bad", body)

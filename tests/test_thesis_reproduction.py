@@ -1,4 +1,4 @@
-"""Thesis reproduction (issue 6, `slow`): the default config.ini on the thesis' hull
+"""Thesis reproduction (`slow`): the default config.ini on the thesis' hull
 (``[hull] hydrodynamics = frequency``: added mass and damping at the wave frequency) and
 seabed law (``[seabed] model = virgin``), 300 s.
 
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from salacia.config import load_config
-from salacia.results import open_results
+from salacia.io.results import open_results
 from salacia.runner import run_simulation
 
 

@@ -1,4 +1,4 @@
-"""Coupled simulation (issue 6): statics, energy, fast path against the RK45 reference.
+"""Coupled simulation: statics, energy, fast path against the RK45 reference.
 
 The model (BEM from the cache in .cache/bem, machine estimate) is built once per module.
 """
@@ -6,7 +6,8 @@ The model (BEM from the cache in .cache/bem, machine estimate) is built once per
 import numpy as np
 import pytest
 
-from salacia import plant, results, runner, triton
+from salacia import plant, runner, triton
+from salacia.io import results
 from salacia.config import load_config
 from salacia.geometrybuilder import build_model
 
@@ -279,7 +280,7 @@ def test_two_identical_legs_give_each_its_own_equations_and_the_hull_both_loads(
     with its own state block, machines and seabed history) gives each leg exactly the
     one-leg derivatives, and the hull the sum of both interface loads (eq. 3.12 by hand:
     the thesis' frequency-domain hull, whose state has no radiation block to duplicate)."""
-    from salacia import hull
+    from salacia.hull import model as hull
 
     cfg = _cfg(control__law="vhz_closed", control__samplingFrequency=2000, hull__hydrodynamics="frequency")
     model = build_model(cfg, bem_cache_dir=".cache/bem")

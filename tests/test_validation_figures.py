@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 import validation_figures as vf
-from salacia import neptunus
+from salacia.post import neptunus
 
 DPI = 60
 

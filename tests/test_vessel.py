@@ -1,4 +1,4 @@
-"""Legs as data (issue 14): the [vessel] section, several legs on one hull, vessel-level
+"""Legs as data: the [vessel] section, several legs on one hull, vessel-level
 strategies and levelling, and the statics of a four-legged vessel against hand
 calculations (docs/four-leg-wtiv.md)."""
 
@@ -9,9 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from salacia import control, jacking
-from salacia.config import ConfigError, default_config
-from salacia.control_kernels import levelling_correction
+from salacia.drives.control import controllers as control
+from salacia.jackhouse import contacts as jacking
+from salacia.config import InputError, default_config
+from salacia.drives.control.kernels import levelling_correction
 from salacia.geometrybuilder import build_model
 from salacia.plant import RunOptions, leg_interface_at
 from salacia.statics import static_equilibrium
@@ -34,7 +35,7 @@ def four_leg_model():
 
 
 def _problems(overrides):
-    with pytest.raises(ConfigError) as err:
+    with pytest.raises(InputError) as err:
         default_config().with_overrides(overrides)
     return {(s, k) for s, k, _, _ in err.value.problems}, str(err.value)
 
@@ -156,7 +157,7 @@ def test_a_hull_moment_gives_non_opposing_leg_loads_as_the_frame_calculation(fou
 def test_levelling_filter_is_a_first_order_lowpass_of_roll_and_pitch():
     """The inclinometer filter (`filtered_attitude`): a step of the hull's pitch reaches
     1 − exp(−t/τ) of it after t (exact for the held input), and α = 1 passes it through."""
-    from salacia.control_kernels import filtered_attitude
+    from salacia.drives.control.kernels import filtered_attitude
 
     T_s, tau = 1e-3, 2.0
     alpha = 1.0 - math.exp(-T_s / tau)

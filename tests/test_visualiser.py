@@ -1,4 +1,4 @@
-"""visualiser.py and salacia.neptunus on runs in the results format (tests/_synthetic_run.py).
+"""visualiser.py and salacia.post.neptunus on runs in the results format (tests/_synthetic_run.py).
 
 Figures are checked as files (valid PNG/PDF of the thesis size); derived quantities
 against closed forms of the synthetic run.
@@ -14,7 +14,9 @@ import pytest
 from PIL import Image
 
 import visualiser
-from salacia import metrics, neptunus, results
+from salacia.post import metrics
+from salacia.post import neptunus
+from salacia.io import results
 from tests._synthetic_run import write_synthetic_run
 
 DPI = 60  # small PNGs keep the test fast; size checks scale with it
@@ -167,7 +169,7 @@ def _zero_sample_run(out, name):
 
 
 def test_run_with_zero_samples_is_a_clear_error(tmp_path, capsys):
-    # Reference: issue 16 item 6 — visualiser.py on a run with zero samples was an IndexError
+    # Reference: a run with zero samples is one line on stderr and exit status 2, not an IndexError
     _zero_sample_run(tmp_path, "empty")
     assert visualiser.main(["empty", "--output-dir", str(tmp_path)]) == 2
     err = capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""salacia.vtk_export: the leg as a ParaView .pvd time series (issue 16), checked by parsing
+"""salacia.post.vtk_export: the leg as a ParaView .pvd time series, checked by parsing
 the XML back and comparing with results.nc (a synthetic run in the results format)."""
 
 from __future__ import annotations
@@ -8,7 +8,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from salacia import neptunus, vtk_export
+from salacia.post import neptunus
+from salacia.post import vtk_export
 from tests._synthetic_run import write_synthetic_run
 
 

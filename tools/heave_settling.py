@@ -24,7 +24,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from salacia import metrics, results  # noqa: E402
+from salacia.post import metrics
+from salacia.io import results  # noqa: E402
 
 
 def run_period(run_dir: Path) -> float:

@@ -72,7 +72,7 @@ def main(argv=None) -> int:
 
     from salacia.config import load_config
     from salacia.geometrybuilder import build_model
-    from salacia.results import open_results
+    from salacia.io.results import open_results
 
     cfg = load_config(args.run_dir / "config.ini")
     model = build_model(cfg)

@@ -5,7 +5,7 @@
         [--marker energy-table]
 
 The block lives in docs/results/energy.md (`readme_block.BLOCK_FILES`), the default
-``--readme``.  One column per run: the energy books of `salacia.drive_energy` (summary.json's
+``--readme``.  One column per run: the energy books of `salacia.drives.energy` (summary.json's
 ``energy_*_J``), the DC bus's exact peak and the timeline.  ``--check`` only compares and
 exits 1 when the file differs.
 """

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Write the irregular-sea table from the runs' summary.json files (issue 11).
+"""Write the irregular-sea table from the runs' summary.json files.
 
     .venv/bin/python tools/readme_irregular.py output/<run> [output/<run> ...] [--readme FILE] [--check]
 
