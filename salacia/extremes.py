@@ -217,11 +217,14 @@ def track_step(t, y, history, P, monitors, ext):
 def track_machines(t, i_s_ab, tau, ext):
     """Update the machine peaks at a controller sample ``t`` [s]: stator currents
     ``i_s_ab`` (n, 2) [A] and torques ``tau`` (n,) [N m]."""
-    tau_max = np.max(np.abs(tau))
+    tau_max, i2_max = 0.0, 0.0
+    for k in range(tau.shape[0]):  # one pass, no temporaries (it runs at every sample)
+        tau_max = max(tau_max, abs(tau[k]))
+        i2_max = max(i2_max, i_s_ab[k, 0] ** 2 + i_s_ab[k, 1] ** 2)
     if tau_max > ext.machine_peak[MACHINE_TORQUE]:
         ext.machine_peak[MACHINE_TORQUE] = tau_max
         ext.machine_peak_t[MACHINE_TORQUE] = t
-    i_max = math.sqrt(np.max(i_s_ab[:, 0] ** 2 + i_s_ab[:, 1] ** 2))
+    i_max = math.sqrt(i2_max)
     if i_max > ext.machine_peak[MACHINE_CURRENT]:
         ext.machine_peak[MACHINE_CURRENT] = i_max
         ext.machine_peak_t[MACHINE_CURRENT] = t

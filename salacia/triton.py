@@ -78,7 +78,6 @@ STOP_POLL_SPAN = 0.05
 
 # compiled copies of the sub-models' plain-array kernels (they stay callable from Python)
 _flux_zoh_nb = nb.njit(cache=True)(machine.flux_zoh_step)
-_dtc_sample_nb = control_kernels.compiled_sample_kernels()["dtc"]
 _vhz_sample_nb = control_kernels.compiled_sample_kernels()["vhz"]
 _ramp_nb = nb.njit(cache=True)(control_kernels.setpoint_ramp)
 
@@ -248,13 +247,16 @@ def electrical_sample(lam_s, lam_r, u0, omega_u, omega_m, dt, P):
 @nb.njit(cache=True)
 def _dtc_step(ctl, i_s, om_m, w_ref, T_s, v_dc):
     """One DTC sample (`control_kernels.dtc_sample_kernel`, compiled): held voltage, its rotation
-    (0), ω_e, inverter legs switched; ``ctl`` `control.DtcLoopArgs`."""
-    n_p = i_s.shape[0]
-    u0, lam_hat, out_f, out_i, bits = _dtc_sample_nb(ctl.state_f, ctl.state_i, i_s, om_m, np.zeros(n_p), True,
-                                                     w_ref, T_s, v_dc, ctl.design, ctl.machine, ctl.averaging,
-                                                     ctl.lookup, ctl.state_bits, ctl.state_u_unit_ab)
-    return (u0, np.zeros(n_p), out_f[control_kernels.DTC_OUT_OMEGA_E].copy(),
-            out_i[control_kernels.DTC_OUT_N_SWITCHED].astype(np.float64))
+    (0), ω_e, inverter legs switched; ``ctl`` `control.DtcLoopArgs`.  The results are views of
+    its work arrays (`control_kernels.DtcWork`), overwritten by the next sample."""
+    wk = ctl.work
+    control_kernels.dtc_sample_into(ctl.state_f, ctl.state_i, i_s, om_m, wk.tau_ext, True, w_ref, T_s, v_dc,
+                                    ctl.design, ctl.machine, wk.avg_start, wk.avg_index, wk.avg_weight, ctl.lookup,
+                                    ctl.state_bits, ctl.state_u_unit_ab, wk.u_ab, wk.lambda_s_hat_ab, wk.out_f,
+                                    wk.out_i, wk.bits)
+    for k in range(i_s.shape[0]):
+        wk.n_switched[k] = wk.out_i[control_kernels.DTC_OUT_N_SWITCHED, k]
+    return wk.u_ab, wk.omega_u, wk.out_f[control_kernels.DTC_OUT_OMEGA_E], wk.n_switched
 
 
 @nb.njit(cache=True)
@@ -352,43 +354,53 @@ def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, f_start, tau_start, P, ctl,
     the m' <= m samples done, the new fluxes, and the last sample's ω_e and v*.
     """
     n_p = P.machines.R_s.shape[0]
+    mp = P.machines
     rs = P.offset.rotor_speed
     om_r0 = y_m[rs:rs + n_p].copy()
     hull_q = y_m[P.offset.hull_q:P.offset.hull_q + 6].copy()
     lv = ctl.levelling
-    zero2 = np.zeros((n_p, 2))
-    ls, lr, i_s, tau0 = electrical_sample(lam_s, lam_r, zero2, np.zeros(n_p), om_r0, 0.0, P)
+    lam_s, lam_r = lam_s.copy(), lam_r.copy()  # advanced in place, sample by sample
+    i_s = np.empty((n_p, 2))
+    tau_j = np.empty(n_p)
+    currents_0, _ = machine.currents(lam_s, lam_r, mp.L_s, mp.L_r, mp.L_m)
+    i_s[:] = currents_0
+    tau0 = machine.torque(lam_s, i_s, mp.pole_pairs)
     alpha_r = _retorqued(f_start, tau_start, tau0, P)[rs:rs + n_p]
     tau = np.empty((m + 1, n_p))
     tau[0] = tau0
+    # the window's work arrays: no allocation per sample
+    om_j, om_mid, w_ref = np.empty(n_p), np.empty(n_p), np.empty(n_p)
+    e_t, e_cu, e_ag, dW = np.empty(n_p), np.empty(n_p), np.empty(n_p), np.empty(n_p)
     omega_e = np.zeros(n_p)
     v_leg = 0.0
     for j in range(m):
         tj = t0 + j * T_s
-        om_j = om_r0 + alpha_r * (j * T_s)
+        for k in range(n_p):
+            om_j[k] = om_r0[k] + alpha_r[k] * (j * T_s)
+            om_mid[k] = om_r0[k] + alpha_r[k] * ((j + 0.5) * T_s)
         v_leg = _ramp_nb(tj, ctl.v_set, ctl.t_ramp)
         # every machine's speed reference: v* and its leg's levelling correction (hull
         # attitude at the window start through the inclinometer filter; the loop is slow)
         if lv.gain > 0.0:
             q_f = filtered_attitude(lv.attitude, hull_q, lv.alpha)
-            w_ref = ctl.w_per_v * (v_leg + levelling_correction(q_f, v_leg, lv.gain, lv.leg_xy, lv.machine_leg))
+            w_ref[:] = ctl.w_per_v * (v_leg + levelling_correction(q_f, v_leg, lv.gain, lv.leg_xy, lv.machine_leg))
         else:
-            w_ref = np.full(n_p, ctl.w_per_v * v_leg)
+            w_ref[:] = ctl.w_per_v * v_leg
         if held and j == 0:
             u0, om_u, omega_e, n_sw = u_held, om_u_held, omega_e_held, n_sw_held
         else:
             u0, om_u, omega_e, n_sw = sample_step(ctl, i_s, om_j, w_ref, T_s, dc[0])
         switch_count += n_sw
-        om_mid = om_r0 + alpha_r * ((j + 0.5) * T_s)
-        ls0, lr0 = lam_s, lam_r
-        lam_s, lam_r, i_s, tau_j = electrical_sample(lam_s, lam_r, u0, om_u, om_mid, T_s, P)
-        book_electrics(books, dc, dc_args, ls0, lr0, lam_s, lam_r, u0, om_u, om_mid, om_mid, T_s, P, ext, tj + T_s)
+        machine.held_sample(lam_s, lam_r, u0, om_u, om_mid, T_s, mp.R_s, mp.R_r, mp.L_s, mp.L_r, mp.L_m,
+                            mp.pole_pairs, i_s, tau_j, e_t, e_cu, e_ag, dW)
+        drive_energy.book_energies(books, dc, dc_args, e_t, e_cu, e_ag, dW, T_s)
+        track_dc_link(tj + T_s, dc[0], ext)
         track_machines(tj + T_s, i_s, tau_j, ext)
         tau[j + 1] = tau_j
         if (protection.trip_at_sample(tj + T_s, i_s, tau_j, trip_args, trip)
                 or protection.trip_at_bus(tj + T_s, dc[0], trip_args, trip)):
-            return tau[:j + 2].copy(), lam_s, lam_r, omega_e, v_leg
-    return tau, lam_s, lam_r, omega_e, v_leg
+            return tau[:j + 2].copy(), lam_s, lam_r, omega_e.copy(), v_leg
+    return tau, lam_s, lam_r, omega_e.copy(), v_leg
 
 
 @nb.njit(cache=True)

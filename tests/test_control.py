@@ -610,3 +610,18 @@ def test_dtc_under_a_locked_rotor_holds_the_current_limit(limit_ratio):
     assert abs(np.mean(i_end) / d.i_limit - 1.0) < 0.05, (np.mean(i_end), d.i_limit)
     _, i_free = locked_rotor_current(100.0)
     assert np.mean(i_free) > 1.1 * d.i_limit
+
+
+def test_averaging_rows_give_the_dense_group_means_exactly():
+    # Reference: the dense group-averaging product; the sparse rows add the same non-zero
+    # products in the same order, so the means are equal to the last bit
+    cfg = _config(**{"control.strategy": "common_chord"})
+    ctl, _ = _controller(cfg, n_chords=3, n_levels=2)
+    start, index, weight = control_kernels.averaging_rows(ctl.averaging)
+    omega = np.random.default_rng(3).normal(size=ctl.n_machines) * 150.0
+    dense = np.array([sum(ctl.averaging[m, j] * omega[j] for j in range(ctl.n_machines))
+                      for m in range(ctl.n_machines)])
+    sparse = np.array([sum(weight[q] * omega[index[q]] for q in range(start[m], start[m + 1]))
+                       for m in range(ctl.n_machines)])
+    assert np.array_equal(sparse, dense)
+    assert start[-1] < ctl.n_machines ** 2  # the groups are smaller than the vessel

@@ -304,3 +304,33 @@ def test_kernels_compile_with_numba():
     got = numba.njit(m.flux_zoh_step)(ls, lr, u, w_u, w_m, 4e-5, R_s, R_r, L_s, L_r, L_m, pp)
     for a, b in zip(ref, got):
         assert np.allclose(a, b, rtol=1e-13, atol=1e-15)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_held_sample_is_the_flux_step_currents_torque_and_energy_books(compiled):
+    # Reference: the vectorised kernels it fuses (flux_zoh_step, currents, torque,
+    # sample_energies at a held rotor speed), on 18 machines with held (ω_u = 0) and rotating
+    # voltages; equal to rounding (1e-13 relative; ΔW is a difference of stored energies,
+    # 1e-12 of the larger one)
+    numba = pytest.importorskip("numba") if compiled else None
+    rng = np.random.default_rng(7)
+    n = 18
+    R_s, R_r, L_m = np.full(n, 0.08), np.full(n, 0.06), np.linspace(0.03, 0.04, n)
+    L_s, L_r, pp = L_m + 0.0012, L_m + 0.0015, np.full(n, 2.0)
+    ls, lr, u0 = rng.normal(size=(n, 2)), rng.normal(size=(n, 2)), 300.0 * rng.normal(size=(n, 2))
+    om_u = np.where(np.arange(n) % 2 == 0, 0.0, 310.0)
+    om = 100.0 * rng.normal(size=n)
+    dt = 4e-5
+    s_ref, r_ref = m.flux_zoh_step(ls, lr, u0, om_u, om, dt, R_s, R_r, L_s, L_r, L_m, pp)
+    i_ref, _ = m.currents(s_ref, r_ref, L_s, L_r, L_m)
+    books_ref = m.sample_energies(ls, lr, s_ref, r_ref, u0, om_u, om, om, dt, R_s, R_r, L_s, L_r, L_m, pp)
+    kernel = numba.njit(m.held_sample) if compiled else m.held_sample
+    s, r, i_s, tau = ls.copy(), lr.copy(), np.empty((n, 2)), np.empty(n)
+    books = tuple(np.empty(n) for _ in range(4))
+    kernel(s, r, u0, om_u, om, dt, R_s, R_r, L_s, L_r, L_m, pp, i_s, tau, *books)
+    for got, ref in ((s, s_ref), (r, r_ref), (i_s, i_ref), (tau, m.torque(s_ref, i_ref, pp))):
+        np.testing.assert_allclose(got, ref, rtol=1e-13, atol=1e-13 * np.max(np.abs(ref)))
+    for got, ref in zip(books[:3], books_ref[:3]):
+        np.testing.assert_allclose(got, ref, rtol=1e-13, atol=1e-13 * np.max(np.abs(ref)))
+    w_mag = m.magnetic_energy(s_ref, r_ref, L_s, L_r, L_m)
+    np.testing.assert_allclose(books[3], books_ref[3], rtol=0, atol=1e-12 * np.max(np.abs(w_mag)))

@@ -174,7 +174,7 @@ def _fake_summary(**values):
 def test_criteria_workability_and_figures_from_summaries(tmp_path):
     path = write_study(tmp_path, "wk", "[grid]\nsea.waveHeight = 1.0, 2.0, 3.0\nsea.wavePeriod = 6.0, 8.0\n")
     s = st.load_study(path, output_root=tmp_path)
-    pinion = {(1.0, 6.0): 1e6, (2.0, 6.0): 3.6e6, (3.0, 6.0): 1e6,   # H = 2 fails: H = 3 passing does not count
+    pinion = {(1.0, 6.0): 1e6, (2.0, 6.0): 7.0e6, (3.0, 6.0): 1e6,   # H = 2 fails (> 6.59 MN): H = 3 passing does not count
               (1.0, 8.0): 1e6, (2.0, 8.0): 2e6, (3.0, 8.0): 3e6}
     outcomes = {}
     for c in s.cases:

@@ -30,7 +30,7 @@ from salacia.drives import dclink
 from salacia.drives import machine
 from salacia.jit import jitable as _jitable
 
-__all__ = ["BOOK_CONSUMED", "BOOK_REGENERATED", "BOOK_TERMINAL", "BOOK_COPPER", "BOOK_AIRGAP", "BOOK_MAGNETIC",
+__all__ = ["book_energies", "BOOK_CONSUMED", "BOOK_REGENERATED", "BOOK_TERMINAL", "BOOK_COPPER", "BOOK_AIRGAP", "BOOK_MAGNETIC",
            "BOOK_SUPPLY", "BOOK_CHOPPER", "BOOK_CAPACITOR", "N_BOOKS", "new_books", "book_sample", "balance"]
 
 BOOK_CONSUMED = 0
@@ -62,6 +62,14 @@ def book_sample(books, dc, dc_args, lambda_s0_ab, lambda_r0_ab, lambda_s1_ab, la
     e_t, e_cu, e_ag, dW = machine.sample_energies(lambda_s0_ab, lambda_r0_ab, lambda_s1_ab, lambda_r1_ab, u0_s_ab,
                                                   omega_u, omega_m0, omega_m1, dt, R_s, R_r, L_s, L_r, L_m,
                                                   pole_pairs)
+    book_energies(books, dc, dc_args, e_t, e_cu, e_ag, dW, dt)
+
+
+@_jitable
+def book_energies(books, dc, dc_args, e_t, e_cu, e_ag, dW, dt):
+    """Add one sample's energies of every machine (n,) [J] (`machine.sample_energies`:
+    terminal, copper, air gap, magnetic change) to the ``books`` and advance the shared bus
+    ``dc`` over the sample ``dt`` [s] with their net terminal energy (as `book_sample`)."""
     e_net = 0.0
     for k in range(e_t.shape[0]):
         if e_t[k] > 0.0:

@@ -24,6 +24,7 @@ sign (it would decelerate a positive-sequence start); we use the Krause sign.
 
 from __future__ import annotations
 
+import cmath
 import functools
 import logging
 import math
@@ -43,6 +44,7 @@ __all__ = [
     "currents",
     "torque",
     "flux_zoh_step",
+    "held_sample",
     "sample_energies",
     "magnetic_energy",
     "rotated_voltage",
@@ -320,6 +322,80 @@ def sample_energies(lambda_s0_ab, lambda_r0_ab, lambda_s1_ab, lambda_r1_ab, u0_s
         e_airgap[k] = 0.5 * dt * (g0 + g1) + w * (dg0 - dg1)
         dW[k] = w1 - w0
     return e_terminal, e_copper, e_airgap, dW
+
+
+@_jitable
+def held_sample(lambda_s_ab, lambda_r_ab, u0_s_ab, omega_u, omega_m, dt, R_s, R_r, L_s, L_r, L_m, pole_pairs,
+                i_s_ab, tau, e_terminal, e_copper, e_airgap, dW):
+    """One held sample of every machine at a constant rotor speed, in one pass over the
+    machines with no temporary arrays (the fast path's controller sample).
+
+    The fluxes ``lambda_s_ab``, ``lambda_r_ab`` (n, 2) [Wb] are advanced in place by the
+    exact step of `flux_zoh_step` (the held voltage ``u0_s_ab`` (n, 2) [V] rotating at
+    ``omega_u`` (n,) [rad/s], the rotor at ``omega_m`` (n,) [rad/s] over ``dt`` [s]); the
+    stator currents and torque at the sample's end go to ``i_s_ab`` (n, 2) [A] and ``tau``
+    (n,) [N m] (`currents`, `torque`); the sample's energy books to ``e_terminal``,
+    ``e_copper``, ``e_airgap``, ``dW`` (n,) [J] (`sample_energies` with ω_m0 = ω_m1).  The
+    same arithmetic as those vectorised functions, machine by machine: tests/test_machine.py
+    checks them equal to rounding.
+    """
+    w = dt * dt / 12.0
+    for k in range(lambda_s_ab.shape[0]):
+        r_s, r_r, l_s, l_r, l_m, pp, om_u = R_s[k], R_r[k], L_s[k], L_r[k], L_m[k], pole_pairs[k], omega_u[k]
+        psa, psb, pra, prb = lambda_s_ab[k, 0], lambda_s_ab[k, 1], lambda_r_ab[k, 0], lambda_r_ab[k, 1]
+        ua, ub = u0_s_ab[k, 0], u0_s_ab[k, 1]
+        # the exact step of eq. 4.3 (flux_zoh_step)
+        inv_d = 1.0 / (l_s * l_r - l_m * l_m)
+        omega_r = pp * omega_m[k]
+        a11 = -r_s * l_r * inv_d + 0j
+        a12 = r_s * l_m * inv_d + 0j
+        a21 = r_r * l_m * inv_d + 0j
+        a22 = -r_r * l_s * inv_d + 1j * omega_r
+        psi_s = psa + 1j * psb
+        psi_r = pra + 1j * prb
+        u0 = ua + 1j * ub
+        n11 = 1j * om_u - a11
+        n22 = 1j * om_u - a22
+        det_n = n11 * n22 - a12 * a21
+        x_s = n22 * u0 / det_n
+        x_r = a21 * u0 / det_n
+        s = 0.5 * (a11 + a22) * dt
+        delta = cmath.sqrt((0.5 * (a11 - a22) * dt) ** 2 + a12 * a21 * dt * dt)
+        e_p = cmath.exp(s + delta)
+        e_m = cmath.exp(s - delta)
+        d2 = delta * delta
+        c0 = 0.5 * (e_p + e_m)
+        if abs(delta) < 1e-3:  # sinh(δ)/δ by its series (truncation δ^6/5040 < 1e-21)
+            c1 = cmath.exp(s) * (1.0 + d2 / 6.0 + d2 * d2 / 120.0)
+        else:
+            c1 = 0.5 * (e_p - e_m) / delta
+        e11 = c0 + c1 * (a11 * dt - s)
+        e22 = c0 + c1 * (a22 * dt - s)
+        e12 = c1 * a12 * dt
+        e21 = c1 * a21 * dt
+        y_s = psi_s - x_s
+        y_r = psi_r - x_r
+        rot = cmath.exp(1j * om_u * dt)
+        new_s = e11 * y_s + e12 * y_r + x_s * rot
+        new_r = e21 * y_s + e22 * y_r + x_r * rot
+        lambda_s_ab[k, 0], lambda_s_ab[k, 1] = new_s.real, new_s.imag
+        lambda_r_ab[k, 0], lambda_r_ab[k, 1] = new_r.real, new_r.imag
+        # currents and torque at the end (eqs. 4.4, 4.5)
+        isa = (l_r * new_s.real - l_m * new_r.real) * inv_d
+        isb = (l_r * new_s.imag - l_m * new_r.imag) * inv_d
+        i_s_ab[k, 0], i_s_ab[k, 1] = isa, isb
+        tau[k] = 1.5 * pp * (new_s.real * isb - new_s.imag * isa)
+        # the energy books (sample_energies, the rotor speed held)
+        c, sn = (math.cos(om_u * dt), math.sin(om_u * dt)) if om_u != 0.0 else (1.0, 0.0)
+        a0, da0, q0, dq0, g0, dg0, w0 = _point_powers(psa, psb, pra, prb, ua, ub, om_u, omega_m[k], 0.0,
+                                                      r_s, r_r, l_s, l_r, l_m, pp)
+        a1, da1, q1, dq1, g1, dg1, w1 = _point_powers(new_s.real, new_s.imag, new_r.real, new_r.imag,
+                                                      c * ua - sn * ub, sn * ua + c * ub, om_u, omega_m[k], 0.0,
+                                                      r_s, r_r, l_s, l_r, l_m, pp)
+        e_terminal[k] = 0.5 * dt * (a0 + a1) + w * (da0 - da1)
+        e_copper[k] = 0.5 * dt * (q0 + q1) + w * (dq0 - dq1)
+        e_airgap[k] = 0.5 * dt * (g0 + g1) + w * (dg0 - dg1)
+        dW[k] = w1 - w0
 
 
 # --------------------------------------------------------------------------- parameters

@@ -25,6 +25,7 @@ Study file
     retries = 2                     ; re-attempts of a case whose worker died (default 2)
     variations = -20%, +20%         ; default variations of [one_at_a_time] (default ±20 %)
     skipInvalidCombinations = true  ; [grid]: skip combinations the config refuses
+    scatterDiagram = scatter.csv    ; Hs x Tp occurrence table (Hs x Tp studies; salacia.study.scatter)
 
     [set]                           ; applied to every case (after the base, before the axes)
     simulation.duration = 60
@@ -38,7 +39,7 @@ Study file
 
     [criteria]                      ; metric = limit (<= limit), '>= x' or 'default'
     q2_max = default
-    peak_pinion_force_N = 3.5e6
+    peak_pinion_force_N = 5.0e6     ; a number overrides the (derived) default
 
 * ``[grid]``: the cartesian product; study.nc dims = the keys, coords = their values.
   Values are separated by ``,`` (or by ``|`` when a value itself holds commas).
@@ -56,26 +57,57 @@ Study file
 
 Seeds of irregular seas: ``sea.seed`` is an ordinary key, an axis like any other
 (irregular seas need ``hull.hydrodynamics = cummins``; studies/workability.ini).
+``[study] scatterDiagram`` (a file relative to the study file, `salacia.study.scatter`)
+needs the axes ``sea.significantWaveHeight`` × ``sea.peakPeriod``; study.nc then holds the
+workable fraction of time.  It only weighs the results: it is not part of the study's
+content hash, so a new table is applied to the same cases.
 
-Criteria (`DEFAULT_CRITERIA`; limits and sources, README "Studies")
-------------------------------------------------------------------
-===============================  ===========  ================================================
-metric                           default       source
-===============================  ===========  ================================================
-``q2_max``                       ≤ 1           chord compression over its Euler load, P/P_cr
-``peak_pinion_force_N``          ≤ 3.5e6 N     design: jacking pinions rated 300–450 t
-``peak_torque_over_breakdown``   ≤ 1           above the breakdown torque the machine stalls
-``peak_seabed_vertical_N``       ≤ 4.9e7 N     assumption: the hull weight m_hull g
-``rack_phase_difference_max_m``  ≤ 0.025 m     assumption: typical jack-up RPD limit (≈ 1 in)
-``peak_impact_velocity_m_s``     ≤ 0.5 m/s     assumption: no standard gives one (the unit's)
-===============================  ===========  ================================================
+Criteria (`DEFAULT_CRITERIA`; limits and sources, docs/user-guide/studies.md "Criteria")
+----------------------------------------------------------------------------------------
+===============================  ==========================  ====================================
+metric                           default (default config)    source
+===============================  ==========================  ====================================
+``q2_max``                       ≤ 1                         derived: chord compression over its
+                                                             Euler load P/P_cr (P_cr = 90.1 MN)
+``peak_pinion_force_N``          ≤ T_lim n_g / r_p           derived: the drive's torque limit
+                                 (6.59e6 N)                  through the gear to the pinion
+``peak_torque_over_breakdown``   ≤ 1                         derived: the machine's breakdown torque
+``peak_seabed_vertical_N``       ≤ first peak of V(p)        derived: the seabed curves' vertical
+                                 (1.415e9 N, sand)           bearing capacity (punch-through)
+``rack_phase_difference_max_m``  ≤ 0.025 m                   assumption: typical jack-up RPD limit
+``peak_impact_velocity_m_s``     ≤ 0.5 m/s                   assumption: no standard gives one
+===============================  ==========================  ====================================
+
+A *derived* limit (`Criterion.derivation`, `DERIVATIONS`) is computed from **each case's
+own config** (`Criterion.for_config`): a case that changes the gear ratio, the machine,
+the drive's torque limit or the soil is held to its own limit; study.nc keeps it as
+``limit_<metric>``, and its ``criteria`` attribute the base config's value.
+
+* ``peak_pinion_force_N``: the pinion force the drivetrain can hold, F_p = T_lim n_g / r_p
+  with T_lim the drive's torque limit, min([control] torqueLimitRatio × T_n, the torque at
+  the current limit [control] currentLimitRatio; `salacia.drives.control.controllers.design_controller`),
+  T_n = P_n / (2π n_n/60) ([machine] ratedPower, ratedSpeed), n_g [jacking] gearRatio,
+  r_p [jacking] pitchRadius: 2 × 354.9 N m × 3250 / 0.35 m = 6.59 MN by default.  The
+  same capacity holds for every control law (the pinions and gearboxes are rated for the
+  drive's limit; a V/Hz drive that exceeds it overloads them).  The config has no brake
+  holding torque (the brake is only in [jacking] rotorInertia), so the drive's limit governs.
+* ``q2_max``: q² = P/P_cr ≤ 1, P_cr = π² E I / (2 h_bay)² of the chord's tube section
+  ([leg] chordOuterRadius, chordInnerRadius, youngsModulus, hBay; `salacia.leg.truss.chord_buckling_load`).
+  The config has no yield stress, so the chord's squash load A f_y is not checked.
+* ``peak_seabed_vertical_N``: the first peak of the vertical bearing capacity V(p) of the
+  case's seabed curves (``[seabed] curves``, or the detail leg's ``[vessel] legSeabedCurves``;
+  `salacia.seabed.curves.load_curves`), its deepest value where V(p) rises throughout: a
+  load above it pushes the spudcan through the peak (punch-through on a softening profile,
+  e.g. sand over clay: 36.5 MN at 3.45 m) or below the tabulated depth.  V at the
+  penetration reached would be no check: the contact laws never exceed V(p) there.
 
 The rack phase difference and the impact velocity have no code value: ISO 19905-1 and
 DNV-OS-C104 leave both to the unit's design documentation (HSE Offshore Information
 Sheet 4/2007 on RPD: the limit is the designer's), so their defaults are stated
 assumptions to be replaced by the unit's manual.  The impact velocity is the spudcan's
 downward speed at the first integration step of each seabed contact episode
-(`salacia.extremes`), the largest over the run.
+(`salacia.extremes`), the largest over the run.  A numeric ``[criteria]`` limit
+overrides a default, derived or not, for every case.
 A case passes when it completed and every utilisation (metric / limit) is ≤ 1; a
 quantity that did not occur (``null`` in a complete case, e.g. no seabed contact) has
 utilisation 0; a failed case fails (`salacia.study.results.evaluate_criteria`).
@@ -84,6 +116,7 @@ utilisation 0; a failed case fails (`salacia.study.results.evaluate_criteria`).
 from __future__ import annotations
 
 import configparser
+import functools
 import hashlib
 import itertools
 import json
@@ -96,15 +129,17 @@ from typing import Mapping, NamedTuple, Sequence
 import numpy as np
 
 __all__ = [
-    "StudyError", "Criterion", "DEFAULT_CRITERIA", "Case", "Study", "load_study", "metric_units",
-    "summary_metric_names", "TIMING_KEYS",
+    "StudyError", "Criterion", "DEFAULT_CRITERIA", "DERIVATIONS", "Case", "Study", "load_study", "metric_units",
+    "summary_metric_names", "TIMING_KEYS", "pinion_drive_capacity", "chord_buckling_source",
+    "seabed_bearing_capacity", "first_peak",
 ]
 
 #: summary.json entries that depend on the machine and its load, not on the case: kept
 #: in status.json, left out of study.nc (serial and parallel runs give identical files)
 TIMING_KEYS = ("wall_time_s", "simulated_per_wall")
 _SECTIONS = ("study", "set", "grid", "cases", "one_at_a_time", "linked", "criteria")
-_STUDY_KEYS = ("id", "base", "description", "retries", "variations", "skipInvalidCombinations")
+_STUDY_KEYS = ("id", "base", "description", "retries", "variations", "skipInvalidCombinations",
+               "scatterDiagram")
 _KINDS = ("grid", "cases", "one_at_a_time")
 _NAME_OK = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._=,+-]*$")
 _RESERVED = {"figures", "study.nc", "study.ini", "study.json", "status.json", "study.lock", ".running"}
@@ -140,39 +175,164 @@ class Criterion:
     Attributes
     ----------
     metric : the summary key (e.g. ``peak_pinion_force_N``).
-    limit : the limit, in the metric's unit (`metric_units`).
+    limit : the limit, in the metric's unit (`metric_units`); NaN for a derived limit not
+        yet computed for a config (`for_config`).
     sense : ``"<="`` (the metric must not exceed the limit) or ``">="``.
-    source : where the limit comes from (README "Studies").
+    source : where the limit comes from (docs/user-guide/studies.md, "Criteria"); for a
+        derived limit computed for a config, the derivation with its numbers.
+    derivation : name in `DERIVATIONS` when the limit is derived from each case's config,
+        else ``""``.
     """
 
     metric: str
     limit: float
     sense: str = "<="
     source: str = ""
+    derivation: str = ""
 
-    def utilisation(self, value: float) -> float:
+    def for_config(self, cfg) -> "Criterion":
+        """This criterion with its limit derived from ``cfg`` (a `salacia.config.Config`
+        as the case runs it); itself when the limit is not derived.
+
+        Raises
+        ------
+        StudyError
+            The derivation cannot be computed from ``cfg`` (e.g. unreadable seabed curves),
+            naming the config key.
+        """
+        if not self.derivation:
+            return self
+        limit, source = DERIVATIONS[self.derivation](cfg)
+        return Criterion(self.metric, float(limit), self.sense, source, self.derivation)
+
+    def utilisation(self, value: float, limit: float | None = None) -> float:
         """Utilisation [-]: value/limit (``<=``) or limit/value (``>=``); ≤ 1 passes.
 
+        ``limit``: the case's own limit (a derived one, `for_config`), default `limit`.
         NaN in (the quantity did not occur) gives 0: no seabed contact, no seabed load.
         """
+        limit = self.limit if limit is None else limit
         if value is None or not math.isfinite(value):
             return 0.0
+        if not math.isfinite(limit):
+            raise ValueError(f"criterion {self.metric}: limit {limit!r} not derived for this case "
+                             "(Criterion.for_config)")
         if self.sense == "<=":
-            return value / self.limit if self.limit > 0 else (math.inf if value > 0 else 0.0)
-        return self.limit / value if value > 0 else math.inf
+            return value / limit if limit > 0 else (math.inf if value > 0 else 0.0)
+        return limit / value if value > 0 else math.inf
 
 
-#: default limits (README "Studies" table); ``[criteria] metric = default`` picks one
+# ---------------------------------------------------------------- derived limits
+
+
+def pinion_drive_capacity(cfg) -> tuple[float, str]:
+    """The pinion force the drivetrain can hold [N] and its derivation (one line).
+
+    F_p = T_lim n_g / r_p: the drive's torque limit T_lim = min(torqueLimitRatio × T_n, the
+    torque at the current limit) as the controller applies it
+    (`salacia.drives.control.controllers.design_controller`), T_n = P_n / (2π n_n/60), through
+    the gear ratio n_g to the pinion pitch radius r_p.  The config has no brake holding
+    torque, so the drive's limit governs.
+    """
+    from salacia.drives.control.controllers import ControlParameters, design_controller
+    from salacia.drives.machine import DataSheet, MachineParameters
+
+    m, jk, ctl = cfg.machine, cfg.jacking, cfg.control
+    try:
+        t_rated = DataSheet.from_config(m).rated_torque
+        n_machines = 2 * 3 * jk.n_levels * cfg.n_legs
+        design = design_controller(ControlParameters.from_config(cfg), MachineParameters.from_config(cfg), cfg,
+                                   n_machines, jk.gear_ratio, jk.pitch_radius)
+    except (ValueError, ArithmeticError) as exc:
+        raise StudyError(f"[criteria] peak_pinion_force_N = default: the drive's torque limit cannot be "
+                         f"derived from [machine] / [control]: {_one_line(exc)}") from None
+    t_ratio = ctl.torque_limit_ratio * t_rated
+    t_limit = design.tau_limit
+    if t_limit >= t_ratio * (1.0 - 1e-9):
+        governs = f"[control] torqueLimitRatio {ctl.torque_limit_ratio:g} x T_n"
+    else:
+        governs = (f"the torque at the current limit [control] currentLimitRatio {ctl.current_limit_ratio:g} "
+                   f"(below torqueLimitRatio {ctl.torque_limit_ratio:g} x T_n = {t_ratio:.1f} N m)")
+    force = t_limit * jk.gear_ratio / jk.pitch_radius
+    return force, (f"derived: pinion capacity of the drivetrain F_p = T_lim n_g / r_p = {t_limit:.1f} N m x "
+                   f"{jk.gear_ratio:g} / {jk.pitch_radius:g} m = {force / 1e6:.3f} MN; T_lim = {governs}, "
+                   f"T_n = P_n / (2 pi n_n / 60) = {m.rated_power:g} W / (2 pi {m.rated_speed:g}/60 1/s) = "
+                   f"{t_rated:.1f} N m ([machine] ratedPower, ratedSpeed; [jacking] gearRatio, pitchRadius); "
+                   "the same for every control law; no brake holding torque in the config")
+
+
+def chord_buckling_source(cfg) -> tuple[float, str]:
+    """q² ≤ 1 and its derivation: P_cr = π² E I / (2 h_bay)² of the chord's tube section."""
+    from salacia.leg.truss import LegParameters, chord_buckling_load
+
+    leg = cfg.leg
+    p_cr = chord_buckling_load(LegParameters.from_config(cfg))
+    return 1.0, (f"derived: chord axial compression over its Euler buckling load, q^2 = P/P_cr <= 1, "
+                 f"P_cr = pi^2 E I / (2 h_bay)^2 = {p_cr / 1e6:.1f} MN for the tube r = {leg.chord_outer_radius:g}/"
+                 f"{leg.chord_inner_radius:g} m, E = {leg.youngs_modulus:g} Pa, h_bay = {leg.h_bay:g} m "
+                 "([leg] chordOuterRadius, chordInnerRadius, youngsModulus, hBay; thesis 3.2.1, effective "
+                 "length 2 h_bay); no yield stress in the config, so the squash load is not checked")
+
+
+@functools.lru_cache(maxsize=16)
+def _vertical_curve(folder: str):
+    from salacia.seabed.curves import load_curves
+
+    curves = load_curves(folder)
+    return curves.p_vertical.copy(), curves.v_vertical.copy()
+
+
+def first_peak(p_m: np.ndarray, v_n: np.ndarray) -> tuple[float, float, bool]:
+    """``(V, p, peaked)``: the first local maximum of a load-penetration curve V(p) [N] and
+    its penetration [m]; its last point (``peaked`` False) where V never falls."""
+    p_m, v_n = np.asarray(p_m, dtype=float), np.asarray(v_n, dtype=float)
+    falls = np.flatnonzero(np.diff(v_n) < 0.0)
+    i = int(falls[0]) if falls.size else len(v_n) - 1
+    return float(v_n[i]), float(p_m[i]), bool(falls.size)
+
+
+def seabed_bearing_capacity(cfg) -> tuple[float, str]:
+    """The spudcan's vertical bearing capacity [N] from the case's seabed curves and its
+    derivation: the first peak of V(p) (`first_peak`) of ``[seabed] curves`` (the detail
+    leg's ``[vessel] legSeabedCurves`` when given)."""
+    from salacia.seabed.curves import FILE_NAMES, SeabedCurveError
+    from salacia.seabed.laws import resolve_folder
+
+    vs = cfg.vessel
+    if vs.leg_seabed_curves:
+        folder, key = vs.leg_seabed_curves[min(vs.detail_leg, len(vs.leg_seabed_curves) - 1)], \
+            "[vessel] legSeabedCurves"
+    else:
+        folder, key = cfg.seabed.curves, "[seabed] curves"
+    path = resolve_folder(folder)
+    try:
+        p, v = _vertical_curve(str(path))
+    except (SeabedCurveError, OSError) as exc:
+        raise StudyError(f"[criteria] peak_seabed_vertical_N = default: {key} = {folder!r}: "
+                         f"{_one_line(exc)}") from None
+    cap, p_cap, peaked = first_peak(p, v)
+    where = (f"its first peak at p = {p_cap:g} m (V falls beyond it)" if peaked else
+             f"its deepest value at p = {p_cap:g} m (V rises over the whole curve)")
+    return cap, (f"derived: spudcan vertical bearing capacity {cap / 1e6:.4g} MN from the seabed curve "
+                 f"{Path(path).name}/{FILE_NAMES['vertical']} ({key}), {where}; V at the penetration reached "
+                 "is no check (the contact law never exceeds V(p))")
+
+
+#: derived limits: ``name -> f(cfg) -> (limit, source)`` (`Criterion.for_config`)
+DERIVATIONS = {"pinion_drive_capacity": pinion_drive_capacity, "chord_buckling": chord_buckling_source,
+               "seabed_bearing_capacity": seabed_bearing_capacity}
+
+#: default limits (docs/user-guide/studies.md "Criteria"); ``[criteria] metric = default``
+#: picks one; a derived one is computed for each case's config (`Criterion.for_config`)
 DEFAULT_CRITERIA: dict[str, Criterion] = {c.metric: c for c in (
-    Criterion("q2_max", 1.0, "<=", "chord axial compression over its Euler buckling load, "
-              "q² = P/P_cr (thesis); 1 is buckling"),
-    Criterion("peak_pinion_force_N", 3.5e6, "<=", "design: jacking pinions rated 300-450 t "
-              "(2.9-4.4 MN) per pinion; 3.5 MN mid-range"),
-    Criterion("peak_torque_over_breakdown", 1.0, "<=", "machine torque over its breakdown "
+    Criterion("q2_max", 1.0, "<=", "derived: chord axial compression over its Euler buckling load, "
+              "q^2 = P/P_cr <= 1, P_cr = pi^2 E I / (2 h_bay)^2 of the chord's tube section", "chord_buckling"),
+    Criterion("peak_pinion_force_N", math.nan, "<=", "derived: pinion capacity of the drivetrain "
+              "F_p = T_lim n_g / r_p (the drive's torque limit through the gear)", "pinion_drive_capacity"),
+    Criterion("peak_torque_over_breakdown", 1.0, "<=", "derived: machine torque over its breakdown "
               "(pull-out) torque (salacia.drives.machine.breakdown); above 1 the drive stalls"),
-    Criterion("peak_seabed_vertical_N", 4.9e7, "<=", "assumption (no thesis value): the hull "
-              "weight 5e6 kg x 9.81 m/s^2, the largest static reaction of this one-leg model; "
-              "replace with the unit's leg/spudcan impact capacity"),
+    Criterion("peak_seabed_vertical_N", math.nan, "<=", "derived: spudcan vertical bearing capacity, the "
+              "first peak of the seabed curve V(p)", "seabed_bearing_capacity"),
     Criterion("rack_phase_difference_max_m", 0.025, "<=", "assumption (no thesis or code value; "
               "HSE OIS 4/2007: the limit is the unit designer's): typical jack-up rack phase "
               "difference limit, about 1 in; replace with the unit's manual"),
@@ -240,7 +400,13 @@ class Study:
     common_overrides : ``[set]`` and the command line, applied to every case.
     cases : the cases to run; skipped : ``((case, reason), ...)`` refused combinations.
     configs : ``{case name: Config}`` as each case runs (paths made absolute).
-    criteria : the limits; retries : re-attempts of a case whose worker died.
+    criteria : the limits, derived ones computed for the base config (with ``[set]`` and
+        the command line); case_criteria : ``{case name: (Criterion, ...)}``, the limits each
+        case is held to (derived ones from its own config, `Criterion.for_config`).
+    retries : re-attempts of a case whose worker died.
+    scatter : the Hs × Tp occurrence table of ``[study] scatterDiagram``
+        (`salacia.study.scatter.ScatterDiagram`), or None.
+    base_text : the base config file's text.
     """
 
     path: Path
@@ -260,6 +426,9 @@ class Study:
     configs: dict = field(repr=False)
     criteria: tuple[Criterion, ...]
     retries: int
+    case_criteria: dict = field(default_factory=dict, repr=False)
+    scatter: object = field(default=None, repr=False)
+    base_text: str = field(default="", repr=False)
 
     @property
     def study_dir(self) -> Path:
@@ -408,7 +577,10 @@ def load_study(path: str | Path, overrides: Mapping[str, str] | None = None,
         expansion = _one_at_a_time_expansion(ini, head, cli, base_cfg, src)
     _check_case_names(expansion.cases, src)
     criteria = _study_criteria(ini, src)
+    scatter = _scatter_diagram(head, path, expansion.dims, src)
     cases, skipped, configs = _validated_cases(expansion.cases, base_path, common, kind, skip_invalid, src)
+    case_criteria = {name: _criteria_for(criteria, cfg, f"{src}: case {name!r}") for name, cfg in configs.items()}
+    criteria = _criteria_for(criteria, _absolute_paths(base_cfg), f"{src}: base {base_path.name}")
 
     base_text = base_path.read_text(encoding="utf-8")
     content_hash = _hash(text, base_text, cli)
@@ -420,7 +592,8 @@ def load_study(path: str | Path, overrides: Mapping[str, str] | None = None,
                  output_root=root.resolve(), description=(head.get("description") or "").strip(),
                  kind=kind, dims=expansion.dims, coords=expansion.coords, extra_coords=expansion.extra_coords,
                  common_overrides=common, cases=tuple(cases), skipped=tuple(skipped), configs=configs,
-                 criteria=tuple(criteria), retries=retries)
+                 criteria=criteria, retries=retries, case_criteria=case_criteria, scatter=scatter,
+                 base_text=base_text)
 
 
 # ---------------------------------------------------------------- the file, [study] and [set]
@@ -701,6 +874,31 @@ def _criterion(metric: str, value: str | None, known: Sequence[str], src: str) -
         raise StudyError(f"{src}: [criteria] {metric} = {text_v}: expected a limit like 3.5e6, "
                          "'<= 3.5e6', '>= 0.1' or 'default'")
     return Criterion(metric, limit, m.group(1) or "<=", "study file")
+
+
+def _criteria_for(criteria: Sequence[Criterion], cfg, where: str) -> tuple[Criterion, ...]:
+    """``criteria`` with their derived limits computed for ``cfg`` (`Criterion.for_config`)."""
+    try:
+        return tuple(c.for_config(cfg) for c in criteria)
+    except StudyError as exc:
+        raise StudyError(f"{where}: {exc}") from None
+
+
+def _scatter_diagram(head: Mapping[str, str], path: Path, dims: Sequence[str], src: str):
+    """``[study] scatterDiagram`` (relative to the study file) read, or None; it needs the
+    irregular-sea axes sea.significantWaveHeight x sea.peakPeriod."""
+    from salacia.study.scatter import ScatterDiagramError, read_scatter_diagram
+
+    name = (head.get("scatterDiagram") or "").strip()
+    if not name:
+        return None
+    if not ("sea.significantWaveHeight" in dims and "sea.peakPeriod" in dims):
+        raise StudyError(f"{src}: [study] scatterDiagram = {name}: needs [grid] axes sea.significantWaveHeight "
+                         "and sea.peakPeriod (an Hs x Tp table weighs irregular sea states)")
+    try:
+        return read_scatter_diagram((path.parent / name).resolve())
+    except ScatterDiagramError as exc:
+        raise StudyError(f"{src}: [study] scatterDiagram = {name}: {exc}") from None
 
 
 def _validated_cases(candidates: Sequence[Case], base_path: Path, common: Mapping[str, str], kind: str,

@@ -6,6 +6,8 @@
   of a one-at-a-time study around its base case (thesis §6.3's sensitivity);
 * `workability_map`: wave height × period cells coloured pass/fail with the largest
   utilisation and its criterion, and the allowable wave height per period;
+* `scatter_map`: a study's scatter diagram and its cells workable / not workable / not
+  assessed, with the workable fraction of time (``[study] scatterDiagram``);
 * `utilisation_overview`: every case's utilisation of every criterion (any study).
 
 As in `salacia.post.neptunus`: `matplotlib.figure.Figure` objects on the Agg canvas (no
@@ -37,7 +39,8 @@ log = logging.getLogger(__name__)
 
 __all__ = ["StudyNotFoundError", "load_study_dataset", "metric_label", "COMPARISON_METRICS",
            "TORNADO_METRICS", "strategy_comparison", "tornado", "workability_map",
-           "utilisation_overview", "case_comparison", "build_study_figures", "make_study_figures", "StudyFigureReport"]
+           "utilisation_overview", "case_comparison", "scatter_map", "build_study_figures", "make_study_figures",
+           "StudyFigureReport"]
 
 WIDTH_IN = 6.3
 STYLE = {"font.size": 8, "axes.labelsize": 8, "axes.titlesize": 8, "legend.fontsize": 7,
@@ -135,6 +138,23 @@ def _new_figure(height: float) -> Figure:
     return fig
 
 
+def _limit_text(ds: xr.Dataset, metric: str, criterion: dict) -> str:
+    """`` (limit ≤ 6.59 MN)`` for a panel title: the cases' own limits (``limit_<metric>``,
+    derived per case) where study.nc has them, their range when they differ."""
+    sense = "≤" if criterion.get("sense") == "<=" else "≥"
+    values = np.asarray(ds[f"limit_{metric}"].values, dtype=float) if f"limit_{metric}" in ds else \
+        np.array([criterion.get("limit", math.nan)], dtype=float)
+    values = values[np.isfinite(values)]
+    if not values.size:
+        return ""
+    lf, lu = _scale(values, metric_units(metric))
+    unit = "" if lu == "-" else f" {lu}"
+    lo, hi = values.min() * lf, values.max() * lf
+    if np.isclose(lo, hi, rtol=1e-9, atol=0.0):
+        return f" (limit {sense} {lo:.3g}{unit})"
+    return f" (limit {sense} {lo:.3g}-{hi:.3g}{unit} per case)"
+
+
 def _criterion_limits(ds: xr.Dataset) -> dict:
     try:
         return {c["metric"]: c for c in json.loads(ds.attrs.get("criteria", "[]"))}
@@ -212,9 +232,7 @@ def strategy_comparison(ds: xr.Dataset, metrics: Sequence[str] = COMPARISON_METR
         ax.set_ylabel(ylabel)
         title = metric_label(metric)
         if metric in limits:
-            lf, lu = _scale([limits[metric]["limit"]], metric_units(metric))
-            sense = "≤" if limits[metric]["sense"] == "<=" else "≥"
-            title += f" (limit {sense} {limits[metric]['limit'] * lf:g}" + ("" if lu == "-" else f" {lu}") + ")"
+            title += _limit_text(ds, metric, limits[metric])
         ax.set_title(title)
         ax.grid(axis="x", visible=False)
     for ax in axes[len(metrics):]:
@@ -425,6 +443,64 @@ def _edges(centres: np.ndarray) -> np.ndarray:
     return np.concatenate(([c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]))
 
 
+# =========================================================================== scatter diagram
+
+
+def scatter_map(ds: xr.Dataset) -> Figure | None:
+    """The scatter diagram (probability per Hs × Tp cell, ‰) and, per value of any further
+    sea-state axis, its cells workable / not workable / not assessed with the fractions of
+    time (`salacia.study.results.scatter_dataset`).  None without a scatter diagram."""
+    if "scatter_probability" not in ds or "scatter_cell_state" not in ds:
+        return None
+    prob = ds["scatter_probability"].transpose("scatter_hs", "scatter_tp").values.astype(float)
+    hs = ds["scatter_hs"].values.astype(float)
+    tp = ds["scatter_tp"].values.astype(float)
+    state = ds["scatter_cell_state"]
+    others = [d for d in state.dims if d not in ("scatter_hs", "scatter_tp")]
+    combos = list(np.ndindex(*[ds.sizes[d] for d in others])) if others else [()]
+    # show the heights that hold 99.99 % of the time
+    keep = int(np.searchsorted(np.cumsum(prob.sum(axis=1)), 0.9999)) + 1
+    keep = min(max(keep, 1), len(hs))
+    hs_e, tp_e = _edges(hs)[: keep + 1], _edges(tp)
+    hs_e[0] = max(hs_e[0], 0.0)
+    tp_e[0] = max(tp_e[0], 0.0)
+    n = 1 + len(combos)
+    n_rows = math.ceil(n / 2)
+    fig = _new_figure(0.9 + 3.1 * n_rows)
+    axes = fig.subplots(n_rows, 2, squeeze=False).ravel()
+    ax = axes[0]
+    shown = np.ma.masked_less_equal(1000.0 * prob[:keep], 0.0)
+    vmax = float(shown.max()) if shown.count() else 1.0
+    im = ax.pcolormesh(tp_e, hs_e, shown, cmap="Blues", norm=colors.LogNorm(vmin=max(vmax * 1e-4, 1e-6), vmax=vmax))
+    fig.colorbar(im, ax=ax, label="occurrence [‰]", shrink=0.9)
+    ax.set_title(f"scatter diagram {ds.attrs.get('scatter_file', '')}")
+    cmap = colors.ListedColormap([_FAIL, _PASS])
+    for ax, combo in zip(axes[1:], combos):
+        sel = {d: i for d, i in zip(others, combo)}
+        st = state.isel(sel).transpose("scatter_hs", "scatter_tp").values.astype(float)[:keep]
+        ax.set_facecolor(_NONE)
+        ax.pcolormesh(tp_e, hs_e, np.ma.masked_invalid(st), cmap=cmap, vmin=0, vmax=1, edgecolors="white",
+                      linewidth=0.3)
+        frac = {k: float(ds[f"{k}_fraction"].isel({d: i for d, i in sel.items()}).values)
+                for k in ("workable", "not_workable", "not_assessed")}
+        where = ", ".join(f"{_short(d)} = {ds[d].values[i]}" for d, i in sel.items())
+        ax.set_title((where + ": " if where else "") + f"workable {100 * frac['workable']:.1f} % of the time\n"
+                     f"not workable {100 * frac['not_workable']:.1f} %, not assessed "
+                     f"{100 * frac['not_assessed']:.1f} %", fontsize=7)
+    for ax in axes[:n]:
+        ax.set_xlabel("peak period Tp [s]")
+        ax.set_ylabel("significant wave height Hs [m]")
+        ax.grid(False)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    fig.legend(handles=[Patch(color=_PASS, label="workable"), Patch(color=_FAIL, label="not workable"),
+                        Patch(color=_NONE, label="not assessed")], loc="outside lower center", ncols=3,
+               frameon=False)
+    fig.suptitle("Workable fraction of time: each cell at its upper Hs edge\nagainst the allowable Hs of "
+                 "the nearest studied Tp")
+    return fig
+
+
 # =========================================================================== overview
 
 
@@ -487,6 +563,10 @@ def build_study_figures(ds: xr.Dataset) -> tuple[list[tuple[str, Figure]], list[
     fig = workability_map(ds)
     (figures.append(("workability", fig)) if fig is not None
      else skipped.append(("workability", "no sea.waveHeight x sea.wavePeriod axes")))
+    if "scatter_probability" in ds:
+        fig = scatter_map(ds)
+        (figures.append(("scatter_workability", fig)) if fig is not None
+         else skipped.append(("scatter_workability", "no scatter cell states")))
     fig = utilisation_overview(ds)
     (figures.append(("utilisation", fig)) if fig is not None else skipped.append(("utilisation", "no criteria")))
     return figures, skipped

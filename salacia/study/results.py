@@ -1,9 +1,12 @@
 """Study results: ``output/<study-id>/study.nc`` from the outcomes of a study's cases.
 
 This module's one job is the study's results dataset: `study_dataset` puts every numeric
-``summary.json`` metric of the cases over the study's dims, `evaluate_criteria` adds the
-utilisation of each criterion (`salacia.study.definition.Criterion`) and pass/fail, `workability`
-the allowable wave height of a sea-state study, and `write_dataset_atomic` writes it.
+``summary.json`` metric of the cases over the study's dims, `evaluate_criteria` adds each
+case's limit and utilisation of each criterion (`salacia.study.definition.Criterion`) and
+pass/fail, `workability` the allowable wave height of a sea-state study (and
+`workability_governing` the criterion that limits it), `scatter_dataset` the workable
+fraction of time over a scatter diagram (`salacia.study.scatter`), and
+`write_dataset_atomic` writes it.
 Nothing here runs a case: the outcomes come from `salacia.study.runner`, the study from
 `salacia.study.definition.load_study`; `salacia.study.figures` draws the dataset.
 
@@ -27,8 +30,9 @@ import numpy as np
 from salacia.study.definition import TIMING_KEYS, Criterion, Study, metric_units, summary_metric_names
 
 __all__ = [
-    "CaseOutcome", "study_dataset", "evaluate_criteria", "workability", "write_dataset_atomic",
-    "SEA_HEIGHT_KEY", "SEA_PERIOD_KEY", "SEA_STATE_AXES", "sea_state_axes",
+    "CaseOutcome", "study_dataset", "evaluate_criteria", "workability", "workability_governing",
+    "scatter_dataset", "write_dataset_atomic", "SEA_HEIGHT_KEY", "SEA_PERIOD_KEY", "SEA_STATE_AXES",
+    "sea_state_axes", "seed_dims",
 ]
 
 SEA_HEIGHT_KEY = "sea.waveHeight"
@@ -74,9 +78,12 @@ def study_dataset(study: Study, outcomes: Mapping[str, CaseOutcome]):
     Every numeric ``summary.json`` metric (`summary_metric_names`, timings left out) over
     the study's dims, NaN where a case failed, was skipped or has not run, or where the
     quantity did not occur; ``complete`` (1, 0, NaN not run), ``case_name`` and
-    ``stop_reason`` per position; criteria (`evaluate_criteria`) and, with wave height
-    and period axes, ``allowable_wave_height`` (`workability`).  attrs: the study file
-    text, id, criteria and skipped combinations.
+    ``stop_reason`` per position; criteria (`evaluate_criteria`, each case held to its
+    own limits, ``study.case_criteria``) and, with wave height and period axes,
+    ``allowable_wave_height`` (`workability`) with ``allowable_wave_height_governing``
+    (`workability_governing`) and, with a scatter diagram, the workable fraction of time
+    (`scatter_dataset`).  attrs: the study file text, the base config's text, id,
+    criteria (derived limits for the base config) and skipped combinations.
     """
     import xarray as xr
 
@@ -118,13 +125,17 @@ def study_dataset(study: Study, outcomes: Mapping[str, CaseOutcome]):
         ds[k] = (dims, data[k], {"units": metric_units(k), "long_name": f"summary.json {k}"})
     ds["complete"] = (dims, complete, {"units": "1", "long_name": "1: case complete, 0: failed, NaN: not run or skipped"})
     ds["stop_reason"] = (dims, reason.astype(str), {"long_name": "why the case stopped"})
-    ds = evaluate_criteria(ds, study.criteria)
+    ds = evaluate_criteria(ds, study.criteria, _case_limits(study, shape))
     allow = workability(ds)
     if allow is not None:
         ds["allowable_wave_height"] = allow
+        ds["allowable_wave_height_governing"] = workability_governing(ds)
+        if study.scatter is not None:
+            ds = scatter_dataset(ds, study.scatter)
     ds.attrs.update(
         study_id=study.study_id, study_file=study.path.name, study_text=study.text,
         description=study.description, kind=study.kind, base_config=study.base_config.name,
+        base_config_text=study.base_text,
         common_overrides=json.dumps(study.common_overrides, sort_keys=True),
         criteria=json.dumps([c.__dict__ for c in study.criteria]),
         skipped_cases=json.dumps({c.name: why for c, why in study.skipped}),
@@ -134,19 +145,48 @@ def study_dataset(study: Study, outcomes: Mapping[str, CaseOutcome]):
     return ds
 
 
-def evaluate_criteria(ds, criteria: Sequence[Criterion]):
-    """Add ``utilisation_<metric>`` per criterion, ``max_utilisation``, ``margin`` (1 −
-    max utilisation), ``governing_criterion`` and ``pass`` (1, 0, NaN not run) to ``ds``."""
+def _case_limits(study: Study, shape: tuple[int, ...]) -> dict:
+    """``{metric: limit array over the study's dims}``: each case's own limit
+    (``study.case_criteria``), NaN where a position holds no case (skipped)."""
+    limits = {c.metric: np.full(shape, np.nan) for c in study.criteria}
+    for case in study.cases:
+        own = {c.metric: c.limit for c in study.case_criteria.get(case.name, study.criteria)}
+        for pos in case.positions:
+            for metric, arr in limits.items():
+                arr[pos] = own.get(metric, math.nan)
+    return limits
+
+
+def evaluate_criteria(ds, criteria: Sequence[Criterion], limits: Mapping[str, np.ndarray] | None = None):
+    """Add ``limit_<metric>`` and ``utilisation_<metric>`` per criterion, ``max_utilisation``,
+    ``margin`` (1 − max utilisation), ``governing_criterion`` and ``pass`` (1, 0, NaN not
+    run) to ``ds``.
+
+    ``limits``: ``{metric: array over ds's dims}``, each case's own limit (derived limits,
+    `salacia.study.definition.Criterion.for_config`); default: the criterion's ``limit``
+    at every position.
+    """
     complete = ds["complete"].values
     dims = ds["complete"].dims
     utils = []
     for c in criteria:
         values = ds[c.metric].values
-        u = np.vectorize(c.utilisation, otypes=[float])(values)
-        u = np.where(complete == 1.0, u, np.nan)
-        ds[f"utilisation_{c.metric}"] = (dims, u, {"units": "1", "long_name": f"{c.metric} {c.sense} {c.limit:g} "
-                                                   f"{metric_units(c.metric)}: utilisation", "limit": c.limit,
-                                                   "sense": c.sense, "source": c.source})
+        lim = np.broadcast_to(np.asarray(limits[c.metric] if limits and c.metric in limits else c.limit,
+                                         dtype=float), values.shape)
+        u = np.full(values.shape, np.nan)
+        done = complete == 1.0
+        for idx in zip(*np.nonzero(done)):
+            u[idx] = c.utilisation(float(values[idx]), float(lim[idx]))
+        unit = metric_units(c.metric)
+        finite = lim[np.isfinite(lim)]
+        shown = (f"{finite.min():g}" if finite.size and np.allclose(finite, finite.min(), rtol=1e-12, atol=0.0)
+                 else f"{finite.min():g}-{finite.max():g} (per case)" if finite.size else "n/a")
+        ds[f"limit_{c.metric}"] = (dims, np.array(lim, dtype=float), {
+            "units": unit, "long_name": f"{c.metric} limit each case is held to ({c.sense})",
+            "sense": c.sense, "source": c.source, "derivation": c.derivation})
+        ds[f"utilisation_{c.metric}"] = (dims, u, {"units": "1", "long_name": f"{c.metric} {c.sense} {shown} "
+                                                   f"{unit}: utilisation (metric / limit_{c.metric})",
+                                                   "limit": c.limit, "sense": c.sense, "source": c.source})
         utils.append(u)
     if utils:
         stack = np.stack(utils)
@@ -160,7 +200,8 @@ def evaluate_criteria(ds, criteria: Sequence[Criterion]):
     governing = np.where(complete == 1.0, governing, "")
     passed = np.where(complete == 1.0, (u_max <= 1.0).astype(float), np.where(complete == 0.0, 0.0, np.nan))
     ds["max_utilisation"] = (dims, u_max, {"units": "1", "long_name": "largest utilisation over the criteria"})
-    ds["margin"] = (dims, 1.0 - u_max, {"units": "1", "long_name": "1 - max_utilisation (> 0 passes)"})
+    ds["margin"] = (dims, 1.0 - u_max, {"units": "1", "long_name": "1 - max_utilisation (>= 0 passes); per "
+                                        "criterion: 1 - utilisation_<metric>"})
     ds["governing_criterion"] = (dims, governing.astype(str), {"long_name": "criterion of the largest utilisation"})
     ds["pass"] = (dims, passed, {"units": "1", "long_name": "1: complete and every criterion met, "
                                  "0: failed case or a criterion exceeded, NaN: not run or skipped"})
@@ -192,7 +233,7 @@ def workability(ds):
         return None
     height_key = axes[0]
     p = ds["pass"]
-    seeds = [d for d in p.dims if d.split(".")[-1] == "seed"]
+    seeds = seed_dims(p.dims)
     if seeds:
         p = p.min(seeds, skipna=False)
     p = p.sortby(height_key).transpose(height_key, ...)
@@ -215,6 +256,109 @@ def workability(ds):
     return xr.DataArray(out.reshape(rest.shape), coords=rest.coords, dims=rest.dims,
                         attrs={"units": "m", "long_name": "allowable wave height: the largest height at which "
                                "it and every lower height pass" + (" (all seeds)" if seeds else "")})
+
+
+def seed_dims(dims) -> list[str]:
+    """The dims named ``*.seed`` (seeds of irregular seas, reduced by the workability)."""
+    return [d for d in dims if d.split(".")[-1] == "seed"]
+
+
+def workability_governing(ds):
+    """Per period (and any other sea-state axis): what limits the allowable wave height.
+
+    The governing criterion of the first failing height along the ascending heights (of
+    the seed with the largest utilisation there), ``"failed case: <reason>"`` when that
+    case did not complete, ``"none (every studied height passes)"`` when none fails, and
+    ``"not run"`` when a case up to the first failure has not run.  None without sea-state axes.
+    """
+    import xarray as xr
+
+    axes = sea_state_axes(ds.dims)
+    if axes is None:
+        return None
+    height_key = axes[0]
+    seeds = seed_dims(ds["pass"].dims)
+    order = [height_key, *seeds]
+    p = ds["pass"].sortby(height_key).transpose(*order, ...)
+    u = ds["max_utilisation"].sortby(height_key).transpose(*order, ...)
+    gov = ds["governing_criterion"].sortby(height_key).transpose(*order, ...)
+    why = ds["stop_reason"].sortby(height_key).transpose(*order, ...)
+    n_h = p.sizes[height_key]
+    n_s = int(np.prod([p.sizes[d] for d in seeds])) if seeds else 1
+    pv = p.values.reshape(n_h, n_s, -1)
+    uv = u.values.reshape(n_h, n_s, -1)
+    gv = gov.values.astype(str).reshape(n_h, n_s, -1)
+    wv = why.values.astype(str).reshape(n_h, n_s, -1)
+    out = np.full(pv.shape[2], "none (every studied height passes)", dtype=object)
+    for j in range(pv.shape[2]):
+        for i in range(n_h):
+            cell = pv[i, :, j]
+            if np.any(np.isnan(cell)):
+                out[j] = "not run"
+                break
+            if np.all(cell == 1.0):
+                continue
+            failed = [k for k in range(n_s) if cell[k] == 0.0 and not np.isfinite(uv[i, k, j])]
+            if failed:
+                out[j] = f"failed case: {wv[i, failed[0], j]}"
+            else:
+                k = int(np.nanargmax(uv[i, :, j]))
+                out[j] = str(gv[i, k, j])
+            break
+    rest = p.isel({d: 0 for d in order}, drop=True)
+    return xr.DataArray(out.reshape(rest.shape).astype(str), coords=rest.coords, dims=rest.dims,
+                        attrs={"long_name": "criterion that limits the allowable wave height: the governing "
+                               "criterion of the first failing height" + (" (worst seed)" if seeds else "")})
+
+
+def scatter_dataset(ds, scatter):
+    """Add the scatter diagram and the workable fraction of time to a sea-state study's ``ds``.
+
+    Variables: ``scatter_probability`` (scatter_hs × scatter_tp, normalised occurrence),
+    ``scatter_cell_state`` (1 workable, 0 not workable, NaN not assessed; also over any
+    further sea-state axis), ``workable_fraction``, ``not_workable_fraction`` and
+    ``not_assessed_fraction`` [-] (`salacia.study.scatter.scatter_workability`: the cell
+    assignment rule); attrs ``scatter_file`` and ``scatter_source``.
+    """
+    from salacia.study.scatter import scatter_workability
+
+    height_key, period_key = sea_state_axes(ds.dims)
+    seeds = seed_dims(ds["pass"].dims)
+    p = ds["pass"].min(seeds, skipna=False) if seeds else ds["pass"]
+    p = p.sortby(height_key).sortby(period_key).transpose(height_key, period_key, ...)
+    allow = ds["allowable_wave_height"].sortby(period_key).transpose(period_key, ...)
+    heights = p[height_key].values.astype(float)
+    periods = p[period_key].values.astype(float)
+    pv = p.values.reshape(len(heights), len(periods), -1)
+    av = allow.values.reshape(len(periods), -1)
+    n_rest = pv.shape[2]
+    states = np.full((n_rest,) + scatter.probability.shape, np.nan)
+    fractions = {k: np.full(n_rest, np.nan) for k in ("workable", "not_workable", "not_assessed")}
+    for r in range(n_rest):
+        states[r], f = scatter_workability(scatter, heights, periods, pv[:, :, r], av[:, r])
+        for k, v in f.items():
+            fractions[k][r] = v
+    rest = p.isel({height_key: 0, period_key: 0}, drop=True)
+    rest_dims = list(rest.dims)
+    cell_dims = ("scatter_hs", "scatter_tp")
+    ds = ds.assign_coords(scatter_hs=("scatter_hs", scatter.hs_m, {"units": "m", "long_name": "Hs bin centre"}),
+                          scatter_tp=("scatter_tp", scatter.tp_s, {"units": "s", "long_name": "Tp bin centre"}))
+    ds.coords["scatter_hs_upper"] = ("scatter_hs", scatter.hs_edges_m[1:],
+                                     {"units": "m", "long_name": "upper edge of the Hs bin (the height checked)"})
+    ds["scatter_probability"] = (cell_dims, scatter.probability, {
+        "units": "1", "long_name": "probability of occurrence of the cell (scatter diagram, normalised to sum 1)"})
+    ds["scatter_cell_state"] = (tuple(rest_dims) + cell_dims, states.reshape(rest.shape + scatter.probability.shape),
+                                {"units": "1", "long_name": "1: workable, 0: not workable, NaN: not assessed "
+                                 "(salacia.study.scatter)"})
+    for key, text in (("workable", "fraction of time workable: occurrence of the workable cells"),
+                      ("not_workable", "fraction of time not workable (a studied height failed)"),
+                      ("not_assessed", "fraction of time outside the study (heights or periods not studied, "
+                                       "or cases not run)")):
+        ds[f"{key}_fraction"] = (tuple(rest_dims), fractions[key].reshape(rest.shape),
+                                 {"units": "1", "long_name": text})
+    ds.attrs.update(scatter_file=Path(scatter.path).name, scatter_source=scatter.source,
+                    scatter_total=float(scatter.total))
+    return ds
 
 
 def write_dataset_atomic(ds, path: Path) -> None:

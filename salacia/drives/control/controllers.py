@@ -108,6 +108,7 @@ from salacia.drives.control.kernels import (
     VHZ_OUT_OMEGA_U,
     VHZ_OUT_TAU_REF,
     DtcLoopArgs,
+    dtc_work,
     VhzLoopArgs,
     compiled_sample_kernels,
     LevellingArgs,
@@ -887,7 +888,7 @@ class DtcController(_Controller):
         return DtcLoopArgs(self._state_f, self._state_i, self._design_vec, self._machine, self.averaging,
                            self._lookup, np.ascontiguousarray(self.state_bits),
                            np.ascontiguousarray(self.state_u_unit_ab), self._v_set, self._t_ramp, self._w_per_v,
-                           self.levelling)
+                           self.levelling, dtc_work(self.averaging))
 
     def sample_torque(self, t_k: float, meas: Measurement, tau_ref) -> Command:
         """DTC inner loop only, with an external torque reference ``tau_ref`` (n,) [N m]."""

@@ -32,6 +32,10 @@ from salacia.jit import jitable as register_jitable
 
 __all__ = [
     "LevellingArgs",
+    "DtcWork",
+    "dtc_work",
+    "dtc_sample_into",
+    "averaging_rows",
     "filtered_attitude",
     "levelling_correction",
     "DTC_DESIGN_K_I",
@@ -722,7 +726,8 @@ def vhz_sample_kernel(state_f, omega_m, closed_loop, w_ref, dt, v_dc, design, po
 
 def _dtc_sample_loop(state_f, state_i, i_s_ab, omega_m, tau_ext, use_speed_loop, w_ref, dt, v_dc,
                      design, machine, averaging, lookup, state_bits, state_u_unit_ab):
-    """`dtc_sample_kernel` written machine by machine for numba (same arguments and results).
+    """`dtc_sample_kernel` written machine by machine for numba (same arguments and results):
+    `dtc_sample_into` with new output arrays.
 
     The vectorised kernels above are the reference; this scalar form avoids their ~150
     temporary arrays per sample (~10 µs for 18 machines), which dominate the 25 kHz cost.
@@ -730,15 +735,56 @@ def _dtc_sample_loop(state_f, state_i, i_s_ab, omega_m, tau_ext, use_speed_loop,
     that it reproduces `dtc_sample_kernel` to rounding.
     """
     n = i_s_ab.shape[0]
-    lambda_ref, lambda_band = design[DTC_DESIGN_LAMBDA_REF], design[DTC_DESIGN_LAMBDA_BAND]
-    tau_band, omega_c = design[DTC_DESIGN_TAU_BAND], design[DTC_DESIGN_OMEGA_C]
-    k_p, k_i, tau_limit = design[DTC_DESIGN_K_P], design[DTC_DESIGN_K_I], design[DTC_DESIGN_TAU_LIMIT]
-    g = 1.0 - math.exp(-omega_c * dt)
+    avg_start, avg_index, avg_weight = averaging_rows(averaging)
     u_ab = np.empty((n, 2))
     lam_out = np.empty((n, 2))
     out_f = np.empty((DTC_OUT_F_SIZE, n))
     out_i = np.empty((DTC_OUT_I_SIZE, n), dtype=np.int8)
     bits_out = np.empty((n, 3), dtype=np.int8)
+    dtc_sample_into(state_f, state_i, i_s_ab, omega_m, tau_ext, use_speed_loop, w_ref, dt, v_dc, design, machine,
+                    avg_start, avg_index, avg_weight, lookup, state_bits, state_u_unit_ab,
+                    u_ab, lam_out, out_f, out_i, bits_out)
+    return u_ab, lam_out, out_f, out_i, bits_out
+
+
+@register_jitable
+def averaging_rows(averaging):
+    """The non-zero entries of a `group_averaging_matrix` (n, n) by rows, in ascending column
+    order: ``(start (n+1,), index, weight)``, row m's entries at ``start[m]:start[m+1]``.  A
+    group mean over them adds the same products in the same order as the dense row (the
+    zeros add nothing), at the cost of the group's size instead of n."""
+    n = averaging.shape[0]
+    start = np.zeros(n + 1, dtype=np.int64)
+    for m in range(n):
+        count = 0
+        for j in range(n):
+            if averaging[m, j] != 0.0:
+                count += 1
+        start[m + 1] = start[m] + count
+    index = np.empty(start[n], dtype=np.int64)
+    weight = np.empty(start[n])
+    q = 0
+    for m in range(n):
+        for j in range(n):
+            if averaging[m, j] != 0.0:
+                index[q] = j
+                weight[q] = averaging[m, j]
+                q += 1
+    return start, index, weight
+
+
+@register_jitable
+def dtc_sample_into(state_f, state_i, i_s_ab, omega_m, tau_ext, use_speed_loop, w_ref, dt, v_dc,
+                    design, machine, avg_start, avg_index, avg_weight, lookup, state_bits, state_u_unit_ab,
+                    u_ab, lam_out, out_f, out_i, bits_out):
+    """One DTC sample of every machine (`dtc_sample_kernel`'s arguments and results), into the
+    given output arrays and with the group means over `averaging_rows`: no allocation, for
+    the compiled fast path at every controller sample."""
+    n = i_s_ab.shape[0]
+    lambda_ref, lambda_band = design[DTC_DESIGN_LAMBDA_REF], design[DTC_DESIGN_LAMBDA_BAND]
+    tau_band, omega_c = design[DTC_DESIGN_TAU_BAND], design[DTC_DESIGN_OMEGA_C]
+    k_p, k_i, tau_limit = design[DTC_DESIGN_K_P], design[DTC_DESIGN_K_I], design[DTC_DESIGN_TAU_LIMIT]
+    g = 1.0 - math.exp(-omega_c * dt)
     for m in range(n):
         R_s, R_r, L_s, L_r, L_m, pp = (machine[MACHINE_R_S, m], machine[MACHINE_R_R, m], machine[MACHINE_L_S, m],
                                        machine[MACHINE_L_R, m], machine[MACHINE_L_M, m],
@@ -747,8 +793,8 @@ def _dtc_sample_loop(state_f, state_i, i_s_ab, omega_m, tau_ext, use_speed_loop,
         # speed PI on the group mean (pi_kernel: conditional integration)
         if use_speed_loop:
             w_avg = 0.0
-            for j in range(n):
-                w_avg += averaging[m, j] * omega_m[j]
+            for q in range(avg_start[m], avg_start[m + 1]):
+                w_avg += avg_weight[q] * omega_m[avg_index[q]]
             e = w_ref[m] - w_avg
             candidate = state_f[m, DTC_F_INTEGRAL] + k_i * dt * e
             y_unlimited = k_p * e + candidate
@@ -832,7 +878,6 @@ def _dtc_sample_loop(state_f, state_i, i_s_ab, omega_m, tau_ext, use_speed_loop,
         out_f[DTC_OUT_OMEGA_M_REF, m] = w_ref[m]
         out_i[DTC_OUT_SECTOR, m] = sector
         out_i[DTC_OUT_N_SWITCHED, m] = n_switched
-    return u_ab, lam_out, out_f, out_i, bits_out
 
 
 #: what a compiled simulation loop needs of a controller (`loop_arguments`): the state
@@ -843,7 +888,12 @@ VhzLoopArgs = namedtuple("VhzLoopArgs", ["state_f", "closed_loop", "design", "po
                                          "v_set", "t_ramp", "w_per_v", "levelling"])
 DtcLoopArgs = namedtuple("DtcLoopArgs", ["state_f", "state_i", "design", "machine", "averaging", "lookup",
                                          "state_bits", "state_u_unit_ab", "v_set", "t_ramp", "w_per_v",
-                                         "levelling"])
+                                         "levelling", "work"])
+DtcWork = namedtuple("DtcWork", ["avg_start", "avg_index", "avg_weight", "u_ab", "lambda_s_hat_ab", "out_f",
+                                 "out_i", "bits", "tau_ext", "omega_u", "n_switched"])
+DtcWork.__doc__ = """The compiled DTC sample's work arrays (`dtc_work`): the group averaging as
+`averaging_rows`, the outputs of `dtc_sample_into`, zero torque references and voltage
+rotations, and the legs switched as floats; overwritten at every sample."""
 LevellingArgs = namedtuple("LevellingArgs", ["gain", "leg_xy", "machine_leg", "alpha", "attitude"])
 LevellingArgs.__doc__ = """The levelling loop of `levelling_correction`: ``gain`` [1/s] (0: off),
 ``leg_xy`` (n_legs, 2) the legs' axes on the hull [m], ``machine_leg`` (n,) each machine's leg;
@@ -851,6 +901,15 @@ its inclinometer filter (`filtered_attitude`): ``alpha`` = 1 − exp(−T_s/τ) 
 sample and ``attitude`` (2,) the filtered roll and pitch [rad], updated in place."""
 
 _COMPILED = {}
+
+
+def dtc_work(averaging) -> DtcWork:
+    """`DtcWork` for the machines of a `group_averaging_matrix` ``averaging`` (n, n)."""
+    n = averaging.shape[0]
+    start, index, weight = averaging_rows(np.ascontiguousarray(averaging, dtype=np.float64))
+    return DtcWork(start, index, weight, np.empty((n, 2)), np.empty((n, 2)), np.empty((DTC_OUT_F_SIZE, n)),
+                   np.empty((DTC_OUT_I_SIZE, n), dtype=np.int8), np.empty((n, 3), dtype=np.int8), np.zeros(n),
+                   np.zeros(n), np.zeros(n))
 
 
 def compiled_sample_kernels():
