@@ -8,7 +8,9 @@ on Dask: a LocalCluster of single-threaded worker processes (``--workers N``, de
 one per core), an existing scheduler (``--scheduler ADDRESS`` or
 ``DASK_SCHEDULER_ADDRESS``), or serially in this process (``--workers 1``).  Starting
 the same command again resumes an interrupted study.  ``python study.py plot STUDY_ID``
-draws its figures into ``output/<study-id>/figures/``.  See README.md, "Studies".
+draws its figures into ``output/<study-id>/figures/``; ``python study.py report STUDY_ID``
+writes ``output/<study-id>/report.html``, one self-contained file (definition, cases with
+their margins, workability, figures) that opens offline.  See docs/user-guide/studies.md.
 
 Exit status: 0 every case complete, 1 a case failed, 2 bad study file or option,
 3 the study is already running, 130 interrupted (run again to resume).
@@ -35,7 +37,8 @@ def _run(argv: list[str]) -> int:
     from salacia.study.runner import StudyLocked, check_study_dir, run_study
 
     parser = argparse.ArgumentParser(prog="study.py", description=__doc__.splitlines()[0],
-                                     epilog="python study.py plot STUDY_ID [--output-dir DIR] draws the figures")
+                                     epilog="python study.py plot STUDY_ID [--output-dir DIR] draws the figures; "
+                                            "python study.py report STUDY_ID [--output-dir DIR] writes report.html")
     parser.add_argument("study_file", help="study file (INI), e.g. studies/control_strategies.ini")
     parser.add_argument("--duration", type=float, default=None,
                         help="simulated time of every case [s], overrides [simulation] duration")
@@ -110,10 +113,34 @@ def _plot(argv: list[str]) -> int:
     return 0
 
 
+def _report(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="study.py report",
+                                     description="a study's report: output/<study-id>/report.html, one self-contained "
+                                                 "HTML file (figures embedded) that opens offline")
+    parser.add_argument("study_id", help="study id (folder under the output folder) or a study folder")
+    parser.add_argument("--output-dir", default="output", help="parent of the study folder (default: output)")
+    args = parser.parse_args(argv)
+    from salacia.study.figures import StudyNotFoundError
+    from salacia.study.report import write_report
+
+    try:
+        result = write_report(args.study_id, args.output_dir)
+    except StudyNotFoundError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"error: cannot write the report: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    print(f"{result.path} ({result.cases} case(s), {len(result.figures)} figure(s))")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "plot":
         return _plot(argv[1:])
+    if argv and argv[0] == "report":
+        return _report(argv[1:])
     return _run(argv)
 
 

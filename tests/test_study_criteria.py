@@ -97,7 +97,7 @@ def test_each_case_is_held_to_its_own_derived_limit_and_numbers_override(tmp_pat
     assert base["peak_pinion_force_N"] == pytest.approx(6.5905e6, rel=1e-4)
     assert base["q2_max"] == 0.5  # a number overrides the derived default
     outcomes = {}
-    for k, c in enumerate(s.cases):
+    for c in s.cases:
         outcomes[c.name] = CaseOutcome(c.name, True, "completed", {
             "complete": True, "stop_reason": "completed", "q2_max": 0.3, "peak_pinion_force_N": 7.0e6,
             "peak_seabed_vertical_N": 40e6, "peak_torque_over_breakdown": 0.5})

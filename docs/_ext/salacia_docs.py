@@ -286,6 +286,7 @@ COMMANDS = (
     ("python -m salacia.post.vtk_export", "salacia.post.vtk_export", ["--help"]),
     ("python study.py", "study", ["--help"]),
     ("python study.py plot", "study", ["plot", "--help"]),
+    ("python study.py report", "study", ["report", "--help"]),
     ("python validation_figures.py", "validation_figures", ["--help"]),
     ("python -m salacia.geometrybuilder modes", "salacia.geometrybuilder", ["modes", "--help"]),
     ("python -m salacia.seabed.curves generate", "salacia.seabed.curves", ["generate", "--help"]),

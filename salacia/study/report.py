@@ -59,7 +59,7 @@ table { border-collapse: collapse; margin: 8px 0 14px 0; font-size: 12.5px; }
 th, td { border: 1px solid #c8ccd4; padding: 3px 7px; text-align: left; vertical-align: top; }
 th { background: #e4e8f0; } td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 .wide { overflow-x: auto; max-width: 100%; }
-td.case { max-width: 230px; word-break: break-all; }
+td.case { min-width: 14em; max-width: 26em; }
 tr.pass td.status { background: #c9ecc9; } tr.fail td.status { background: #f6c3c6; }
 tr.skipped td.status, tr.notrun td.status { background: #e2e2e2; }
 td.over { background: #f6c3c6; } td.under { background: #e4f5e4; }
@@ -82,19 +82,6 @@ class ReportResult:
 
 def _e(value) -> str:
     return html.escape(str(value), quote=True)
-
-
-def _fmt(value, digits: int = 4) -> str:
-    """A number for a table cell ('–' for NaN/None)."""
-    if value is None:
-        return "–"
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return _e(value)
-    if not math.isfinite(v):
-        return "–"
-    return f"{v:.{digits}g}"
 
 
 def _pct(value) -> str:
@@ -139,13 +126,16 @@ def _definition(ds: xr.Dataset, study_dir: Path) -> str:
     except ValueError:
         overrides = {}
     over = ", ".join(f"{k} = {v}" for k, v in sorted(overrides.items())) or "none"
-    meta = json.loads((study_dir / "study.json").read_text()) if (study_dir / "study.json").is_file() else {}
+    try:
+        meta = json.loads((study_dir / "study.json").read_text())
+    except (OSError, ValueError):  # optional: a study.nc copied without its folder
+        meta = {}
     base_path = meta.get("base_config") or ds.attrs.get("base_config", "")
     parts = [
         "<h2 id='definition'>Definition</h2>",
         f"<p>Study kind <b>{_e(ds.attrs.get('kind', ''))}</b>, file <code>{_e(ds.attrs.get('study_file', ''))}</code>"
         f" on the base config <code>{_e(base_path)}</code>; every case also has: {_e(over)}.</p>",
-        "<table><tr><th>axis (config key)</th><th>values</th><th>n</th></tr>" + rows + "</table>",
+        "<table id='axes-table'><tr><th>axis (config key)</th><th>values</th><th>n</th></tr>" + rows + "</table>",
     ]
     parts.append("<h3>Study file</h3><pre>" + _e(ds.attrs.get("study_text", "")) + "</pre>")
     base_text = ds.attrs.get("base_config_text", "")
@@ -171,12 +161,12 @@ def _criteria_section(ds: xr.Dataset) -> str:
             shown = _with_unit(float(lim.min()) if lim.size else float(c.get("limit", math.nan)), unit)
         kind = "derived per case" if c.get("derivation") else ("study file" if c.get("source") == "study file"
                                                               else "default")
-        rows.append(f"<tr><td><code>{_e(metric)}</code><br>{_e(metric_label(metric))}</td><td>{sense}</td>"
+        rows.append(f"<tr><td><code>{_e(metric)}</code> <br>{_e(metric_label(metric))}</td><td>{sense}</td>"
                     f"<td class='num'>{_e(shown)}</td><td>{_e(kind)}</td><td>{_e(c.get('source', ''))}</td></tr>")
     return ("<h2 id='criteria'>Criteria</h2><p>A case passes when it completed and every utilisation "
             "(metric / its limit) is ≤ 1; the margin is 1 − the largest utilisation.  A quantity that did not "
             "occur (e.g. no seabed contact) has utilisation 0.</p>"
-            "<table><tr><th>metric</th><th></th><th>limit</th><th>kind</th><th>source</th></tr>"
+            "<table id='criteria-table'><tr><th>metric</th><th></th><th>limit</th><th>kind</th><th>source</th></tr>"
             + "".join(rows) + "</table>")
 
 
@@ -225,7 +215,8 @@ def _cases_section(ds: xr.Dataset, rows: list[dict]) -> str:
     for r in rows:
         idx = r["idx"]
         cls = {"pass": "pass", "fail": "fail", "failed run": "fail", "skipped": "skipped"}.get(r["status"], "notrun")
-        cells = [f"<td class='case'><code>{_e(r['name'])}</code></td>"] + [f"<td>{_e(a)}</td>" for a in r["axes"]]
+        name = ",<wbr>".join(_e(part) for part in r["name"].split(","))  # break lines after the commas
+        cells = [f"<td class='case'><code>{name}</code></td>"] + [f"<td>{_e(a)}</td>" for a in r["axes"]]
         if extra:
             cells.append(f"<td>{_e(ds['value'].values[idx])}</td>")
         u_max = float(ds["max_utilisation"].values[idx]) if "max_utilisation" in ds else math.nan
