@@ -529,15 +529,15 @@ def build_plant(model, bases, cfg: Config | None = None, options: RunOptions = R
 @nb.njit(cache=True)
 def observed_leg_state(x, xd, lg):
     """Leg displacements and velocities (6 n_nodes,), filled at the observed DOFs."""
-    n_x = x.shape[0]
-    X = np.empty((n_x, 2))
-    X[:, 0] = x
-    X[:, 1] = xd
-    QV = lg.T_obs @ X  # one BLAS product for both
+    # two matrix-vector products: a third of the time of one (n_obs, n_x) x (n_x, 2) product
+    # at these sizes (benchmarks/rhs_cost.py)
+    q_obs = lg.T_obs @ x
+    v_obs = lg.T_obs @ xd
     q = np.zeros(6 * lg.n_nodes)
     v = np.zeros(6 * lg.n_nodes)
-    q[lg.obs_dof] = QV[:, 0]
-    v[lg.obs_dof] = QV[:, 1]
+    for i in range(q_obs.shape[0]):
+        q[lg.obs_dof[i]] = q_obs[i]
+        v[lg.obs_dof[i]] = v_obs[i]
     return q, v
 
 
@@ -693,7 +693,9 @@ def _leg_rhs(t, y, dy, tau_m, history, hq, hv, o, lg, brake):
             acc = leg_hydro.spudcan_mass_update(acc, lg.hydro.spud_U, lg.hydro.spud_G, dmass)
         dy[vs:vs + lg.n_x] = acc
     else:
-        dy[vs:vs + lg.n_x] = lg.g_x + lg.T_obs_t @ f_obs - lg.omega2 * x - lg.damp * xd
+        f_x = lg.T_obs_t @ f_obs
+        for i in range(lg.n_x):  # g + Tᵀ f − ω² x − c ẋ, no temporaries
+            dy[vs + i] = lg.g_x[i] + f_x[i] - lg.omega2[i] * x[i] - lg.damp[i] * xd[i]
     tau_g = _drive_torques_nb(th_p, om_p, th_r, om_r, lg.k_gear, lg.c_gear, lg.n_gear)
     # exact mesh torque r_p (1 + ∂w_rack/∂s) F: the contact point moves with θ_p, and the
     # guides' contact points move with the mean pinion angle
