@@ -9,7 +9,7 @@ Single runs on this machine vary by about ±15 %, so the two checkouts run alter
 ``benchmarks/run_benchmarks.py --one`` of its own checkout, and the table reports the
 median of the repeats and the ratio this / baseline.  The baseline checkout is any
 folder with the project at another commit (``git worktree add ../old <commit>``); it
-runs with this interpreter.  Written to benchmarks/comparison.md.
+runs with this interpreter.  Written to benchmarks/comparison.md (``--out`` names another file).
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ def main(argv=None) -> int:
     parser.add_argument("--cases", nargs="+", default=["dtc-fast", "vhz-fast"])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds per case (default 20)")
+    parser.add_argument("--out", type=Path, default=HERE / "comparison.md", help="the table's file")
     args = parser.parse_args(argv)
     baseline = args.baseline.resolve()
     if not (baseline / "benchmarks" / "run_benchmarks.py").is_file():
@@ -61,7 +62,7 @@ def main(argv=None) -> int:
     lines = [f"# This checkout ({revision['this']}) against {revision['baseline']} ({time.strftime('%Y-%m-%d')})", "",
              f"Command: `.venv/bin/python benchmarks/compare_revisions.py --baseline <checkout of "
              f"{revision['baseline']}> --cases {' '.join(args.cases)} --repeats {args.repeats} "
-             f"--duration {args.duration:g}`", "",
+             f"--duration {args.duration:g} --out {args.out.name}`", "",
              "Interleaved runs, each case in its own process; median of the repeats (all values listed).", "",
              "| case | revision | sim s / wall s (median) | all repeats | peak RSS [MB] (median) | this / baseline |",
              "|---|---|---|---|---|---|"]
@@ -76,7 +77,7 @@ def main(argv=None) -> int:
                          f"{', '.join(f'{s:.3f}' for s in speeds)} | {rss:.0f} | {ratio} |")
     text = "\n".join(lines) + "\n"
     print(text)
-    (HERE / "comparison.md").write_text(text)
+    args.out.write_text(text)
     return 0
 
 
