@@ -19,7 +19,8 @@ from pathlib import Path
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
 sys.path.insert(0, str(DOCS / "_ext"))
-sys.path.insert(0, str(ROOT))  # salacia (also installed editable) and validation_figures.py
+sys.path.insert(0, str(ROOT))  # salacia (also installed editable) and the top-level scripts
+sys.path.insert(0, str(ROOT / "tools"))  # tools/validation_figures.py
 
 project = "Salacia"
 author = "the Salacia developers"

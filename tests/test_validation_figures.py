@@ -1,15 +1,18 @@
-"""validation_figures.py: the thesis C.1-C.8 equivalents and the references they are drawn against."""
+"""tools/validation_figures.py: the thesis C.1-C.8 equivalents and the references they are drawn against."""
 
 from __future__ import annotations
 
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
 
-import validation_figures as vf
-from salacia.post import neptunus
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+import validation_figures as vf  # noqa: E402  (tools/validation_figures.py)
+from salacia.post import neptunus  # noqa: E402
 
 DPI = 60
 

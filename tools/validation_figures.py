@@ -1,6 +1,6 @@
 """Validation figures of the sub-models (thesis Appendix C, Figures C.1-C.8 equivalents).
 
-    python validation_figures.py [--out DIR] [--format png|pdf] [--dpi DPI] [--fast]
+    python tools/validation_figures.py [--out DIR] [--format png|pdf] [--dpi DPI] [--fast]
                                  [--only krause hull fe ...] [--cache-dir DIR]
                                  [--panel-size M] [--n-omega N]
 

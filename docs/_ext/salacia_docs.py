@@ -287,7 +287,7 @@ COMMANDS = (
     ("python study.py", "study", ["--help"]),
     ("python study.py plot", "study", ["plot", "--help"]),
     ("python study.py report", "study", ["report", "--help"]),
-    ("python validation_figures.py", "validation_figures", ["--help"]),
+    ("python tools/validation_figures.py", "validation_figures", ["--help"]),
     ("python -m salacia.geometrybuilder modes", "salacia.geometrybuilder", ["modes", "--help"]),
     ("python -m salacia.seabed.curves generate", "salacia.seabed.curves", ["generate", "--help"]),
 )
