@@ -1017,10 +1017,11 @@ def haskind_damping(excitation, wave_direction, omega, water_depth, rho=1025.0, 
 
 
 def hull_excitation_kernel(t, f_re, f_im, amplitude, omega, alpha, ramp_time):
-    """Wave excitation f_h(t) [N, N m], shape (n_t, 6), for times ``t`` (n_t,) [s].
+    """Wave excitation f_h(t) [N, N m], shape (n_t, 6), for times ``t`` (n_t,) [s]::
 
-    f_h(t) = r(t) sum_n Re(f_hat_n a_n e^{i(w_n t + alpha_n)})
-           = r sum_n a_n (f_re_n cos(w_n t + alpha_n) - f_im_n sin(w_n t + alpha_n)),
+        f_h(t) = r(t) sum_n Re(f_hat_n a_n e^{i(w_n t + alpha_n)})
+               = r sum_n a_n (f_re_n cos(w_n t + alpha_n) - f_im_n sin(w_n t + alpha_n)),
+
     one regular wave (``f_re``/``f_im`` (6,), scalars ``amplitude`` a = H/2 [m], ``omega``,
     ``alpha``) or n wave components (``f_re``/``f_im`` (n, 6) [N/m], ``amplitude``,
     ``omega`` [rad/s], ``alpha`` [rad] (n,)); r(t) = (1 - cos(pi t / T_r))/2 for t < T_r,

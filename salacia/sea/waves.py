@@ -485,7 +485,7 @@ def cos2s_spreading(theta, s):
         D = Gamma(s + 1) / (2 sqrt(pi) Gamma(s + 1/2)) cos^(2s)(theta/2),  |theta| <= pi
 
     ``theta`` [rad]: direction relative to the mean direction (wrapped to [-pi, pi]);
-    ``s`` > 0 [-], larger is narrower.  int_-pi^pi D dtheta = 1; the mean of cos(theta)
+    ``s`` > 0 [-], larger is narrower.  ``∫ D dθ = 1`` over [−π, π]; the mean of cos(theta)
     is s/(s + 1).
     """
     if not (math.isfinite(s) and s > 0.0):
@@ -698,9 +698,10 @@ def _readonly(values, name):
 
 @dataclass(frozen=True, eq=False)
 class IrregularSea:
-    """A short- or long-crested irregular sea: n linear Airy components in depth d.
+    """A short- or long-crested irregular sea: n linear Airy components in depth d (the
+    arrays shaped (n_components,)).
 
-    Parameters (arrays shaped (n_components,))
+    Parameters
     ----------
     amplitude : ndarray
         a_i [m] >= 0 (a_i = sqrt(2 S(omega_i) domega) when built from a spectrum).

@@ -275,7 +275,7 @@ def vertical_capacity(soil: Soil, spudcan: Spudcan, p):
     (SNAME 5-5A eq. 6.1, gross capacity, no backflow).  sand over clay: while the bearing
     depth D is in the sand, V = min(V_sand, V_punch) with the punching-shear capacity
     (Hanna & Meyerhof 1980; SNAME 5-5A eq. 6.8; ISO 19905-1 A.9.3.2.6)
-        V_punch = A [s_u N_c(h_s) + γ'_s D + 2 (H/B)(H γ'_s + 2 p'_0) K_s tanφ],
+    ``V_punch = A [s_u N_c(h_s) + γ'_s D + 2 (H/B)(H γ'_s + 2 p'_0) K_s tanφ]``,
     H = h_s − D the sand below the bearing level, p'_0 = γ'_s D; once D >= h_s, the clay
     capacity with overburden γ'_s h_s + γ'_c (D − h_s).  V_punch at H = 0 equals the clay
     capacity, so the curve is continuous through the interface.

@@ -443,8 +443,9 @@ def dtc_kernel(lambda_s_hat_ab, lambda_r_cm_ab, u_prev_ab, i_prev_ab, i_s_ab, om
 
     Parameters
     ----------
-    lambda_s_hat_ab, lambda_r_cm_ab, u_prev_ab, i_prev_ab, i_s_ab, omega_m, dt, omega_c,
-    R_s, R_r, L_s, L_r, L_m, pole_pairs
+    lambda_s_hat_ab, lambda_r_cm_ab, u_prev_ab, i_prev_ab, i_s_ab, omega_m : arrays
+        As in `flux_estimator_kernel`.
+    dt, omega_c, R_s, R_r, L_s, L_r, L_m, pole_pairs : floats or (n,) arrays
         As in `flux_estimator_kernel`.
     tau_ref : (n,) array
         Torque reference [N m].
