@@ -341,8 +341,8 @@ def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, f_start, tau_start, P, ctl,
 
     ``ctl`` the controller's `loop_arguments` (its type picks the law, `sample_step`).
     ``dc`` the shared bus (voltage, chopper switch; `salacia.drives.dclink`), advanced with the
-    energy ``books`` at every sample (`book_electrics`); the controller sees the bus
-    voltage at the sample's start.
+    energy ``books`` at every sample (`machine.held_sample`, `drive_energy.book_energies`); the
+    controller sees the bus voltage at the sample's start.
     ``held``: the first sample applies the given command (``u_held`` (n_p, 2), its rotation
     ``om_u_held``, ``omega_e_held``, legs switched ``n_sw_held``) instead of sampling the
     controller — the command of `initial_command` at t = 0.  The rotor speed is
@@ -360,10 +360,8 @@ def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, f_start, tau_start, P, ctl,
     hull_q = y_m[P.offset.hull_q:P.offset.hull_q + 6].copy()
     lv = ctl.levelling
     lam_s, lam_r = lam_s.copy(), lam_r.copy()  # advanced in place, sample by sample
-    i_s = np.empty((n_p, 2))
+    i_s, _ = machine.currents(lam_s, lam_r, mp.L_s, mp.L_r, mp.L_m)  # then overwritten sample by sample
     tau_j = np.empty(n_p)
-    currents_0, _ = machine.currents(lam_s, lam_r, mp.L_s, mp.L_r, mp.L_m)
-    i_s[:] = currents_0
     tau0 = machine.torque(lam_s, i_s, mp.pole_pairs)
     alpha_r = _retorqued(f_start, tau_start, tau0, P)[rs:rs + n_p]
     tau = np.empty((m + 1, n_p))

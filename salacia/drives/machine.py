@@ -45,6 +45,8 @@ __all__ = [
     "torque",
     "flux_zoh_step",
     "held_sample",
+    "zoh_step_one",
+    "sample_energy_one",
     "sample_energies",
     "magnetic_energy",
     "rotated_voltage",
@@ -194,15 +196,31 @@ def flux_zoh_step(lambda_s_ab, lambda_r_ab, u0_s_ab, omega_u, omega_m, dt,
     lambda_s_ab, lambda_r_ab : (n, 2) arrays
         Flux linkages at the end of the step [Wb].
     """
+    n = lambda_s_ab.shape[0]
+    z = np.zeros(n)  # floats or (n,) arrays → (n,) arrays
+    om_u, om_r = omega_u + z, pole_pairs * omega_m + z
+    r_s, r_r, l_s, l_r, l_m = R_s + z, R_r + z, L_s + z, L_r + z, L_m + z
+    out_s = np.empty_like(lambda_s_ab)
+    out_r = np.empty_like(lambda_r_ab)
+    for k in range(n):
+        new_s, new_r = zoh_step_one(lambda_s_ab[k, 0] + 1j * lambda_s_ab[k, 1],
+                                    lambda_r_ab[k, 0] + 1j * lambda_r_ab[k, 1], u0_s_ab[k, 0] + 1j * u0_s_ab[k, 1],
+                                    om_u[k], om_r[k], dt, r_s[k], r_r[k], l_s[k], l_r[k], l_m[k])
+        out_s[k, 0], out_s[k, 1] = new_s.real, new_s.imag
+        out_r[k, 0], out_r[k, 1] = new_r.real, new_r.imag
+    return out_s, out_r
+
+
+@_jitable
+def zoh_step_one(psi_s, psi_r, u0, omega_u, omega_r, dt, R_s, R_r, L_s, L_r, L_m):
+    """`flux_zoh_step` of one machine in complex-vector form: the stator and rotor fluxes
+    ``psi_s``, ``psi_r`` [Wb] after ``dt`` [s] under the voltage ``u0`` [V] rotating at
+    ``omega_u`` [rad/s], the rotor at the electrical speed ``omega_r`` = p/2 ω_m [rad/s]."""
     inv_d = 1.0 / (L_s * L_r - L_m * L_m)
-    omega_r = pole_pairs * omega_m
     a11 = -R_s * L_r * inv_d + 0j
     a12 = R_s * L_m * inv_d + 0j
     a21 = R_r * L_m * inv_d + 0j
     a22 = -R_r * L_s * inv_d + 1j * omega_r
-    psi_s = lambda_s_ab[:, 0] + 1j * lambda_s_ab[:, 1]
-    psi_r = lambda_r_ab[:, 0] + 1j * lambda_r_ab[:, 1]
-    u0 = u0_s_ab[:, 0] + 1j * u0_s_ab[:, 1]
     # forced (particular) response X = (jω_u I − A)^-1 (u0, 0)^T
     n11 = 1j * omega_u - a11
     n22 = 1j * omega_u - a22
@@ -211,33 +229,24 @@ def flux_zoh_step(lambda_s_ab, lambda_r_ab, u0_s_ab, omega_u, omega_m, dt,
     x_r = a21 * u0 / det_n
     # e^{A dt} from the eigenvalues s ± δ of A dt (Cayley-Hamilton / Sylvester)
     s = 0.5 * (a11 + a22) * dt
-    delta = np.sqrt((0.5 * (a11 - a22) * dt) ** 2 + a12 * a21 * dt * dt)
+    delta = cmath.sqrt((0.5 * (a11 - a22) * dt) ** 2 + a12 * a21 * dt * dt)
     # e^{s±δ} are the exponentials of the (stable) eigenvalues: no overflow for any dt
-    e_p = np.exp(s + delta)
-    e_m = np.exp(s - delta)
-    small = np.abs(delta) < 1e-3
-    delta_safe = np.where(small, 1.0 + 0j, delta)
+    e_p = cmath.exp(s + delta)
+    e_m = cmath.exp(s - delta)
     d2 = delta * delta
     c0 = 0.5 * (e_p + e_m)
-    # sinh(δ)/δ by its series near δ = 0 (truncation δ^6/5040 < 1e-21)
-    c1 = np.where(small, np.exp(s) * (1.0 + d2 / 6.0 + d2 * d2 / 120.0),
-                  0.5 * (e_p - e_m) / delta_safe)
+    if abs(delta) < 1e-3:  # sinh(δ)/δ by its series (truncation δ^6/5040 < 1e-21)
+        c1 = cmath.exp(s) * (1.0 + d2 / 6.0 + d2 * d2 / 120.0)
+    else:
+        c1 = 0.5 * (e_p - e_m) / delta
     e11 = c0 + c1 * (a11 * dt - s)
     e22 = c0 + c1 * (a22 * dt - s)
     e12 = c1 * a12 * dt
     e21 = c1 * a21 * dt
     y_s = psi_s - x_s
     y_r = psi_r - x_r
-    rot = np.exp(1j * omega_u * dt)
-    new_s = e11 * y_s + e12 * y_r + x_s * rot
-    new_r = e21 * y_s + e22 * y_r + x_r * rot
-    out_s = np.empty_like(lambda_s_ab)
-    out_r = np.empty_like(lambda_r_ab)
-    out_s[:, 0] = new_s.real
-    out_s[:, 1] = new_s.imag
-    out_r[:, 0] = new_r.real
-    out_r[:, 1] = new_r.imag
-    return out_s, out_r
+    rot = cmath.exp(1j * omega_u * dt)
+    return e11 * y_s + e12 * y_r + x_s * rot, e21 * y_s + e22 * y_r + x_r * rot
 
 
 @_jitable
@@ -305,23 +314,30 @@ def sample_energies(lambda_s0_ab, lambda_r0_ab, lambda_s1_ab, lambda_r1_ab, u0_s
     """
     n = lambda_s0_ab.shape[0]
     e_terminal, e_copper, e_airgap, dW = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    w = dt * dt / 12.0
     for k in range(n):
-        alpha = (omega_m1[k] - omega_m0[k]) / dt
-        c, s = (math.cos(omega_u[k] * dt), math.sin(omega_u[k] * dt)) if omega_u[k] != 0.0 else (1.0, 0.0)
-        ua, ub = u0_s_ab[k, 0], u0_s_ab[k, 1]
-        a0, da0, c0, dc0, g0, dg0, w0 = _point_powers(lambda_s0_ab[k, 0], lambda_s0_ab[k, 1], lambda_r0_ab[k, 0],
-                                                      lambda_r0_ab[k, 1], ua, ub, omega_u[k], omega_m0[k], alpha,
-                                                      R_s[k], R_r[k], L_s[k], L_r[k], L_m[k], pole_pairs[k])
-        a1, da1, c1, dc1, g1, dg1, w1 = _point_powers(lambda_s1_ab[k, 0], lambda_s1_ab[k, 1], lambda_r1_ab[k, 0],
-                                                      lambda_r1_ab[k, 1], c * ua - s * ub, s * ua + c * ub,
-                                                      omega_u[k], omega_m1[k], alpha, R_s[k], R_r[k], L_s[k],
-                                                      L_r[k], L_m[k], pole_pairs[k])
-        e_terminal[k] = 0.5 * dt * (a0 + a1) + w * (da0 - da1)
-        e_copper[k] = 0.5 * dt * (c0 + c1) + w * (dc0 - dc1)
-        e_airgap[k] = 0.5 * dt * (g0 + g1) + w * (dg0 - dg1)
-        dW[k] = w1 - w0
+        e_terminal[k], e_copper[k], e_airgap[k], dW[k] = sample_energy_one(
+            lambda_s0_ab[k, 0], lambda_s0_ab[k, 1], lambda_r0_ab[k, 0], lambda_r0_ab[k, 1], lambda_s1_ab[k, 0],
+            lambda_s1_ab[k, 1], lambda_r1_ab[k, 0], lambda_r1_ab[k, 1], u0_s_ab[k, 0], u0_s_ab[k, 1], omega_u[k],
+            omega_m0[k], omega_m1[k], dt, R_s[k], R_r[k], L_s[k], L_r[k], L_m[k], pole_pairs[k])
     return e_terminal, e_copper, e_airgap, dW
+
+
+@_jitable
+def sample_energy_one(psa0, psb0, pra0, prb0, psa1, psb1, pra1, prb1, ua, ub, omega_u, omega_m0, omega_m1, dt,
+                      R_s, R_r, L_s, L_r, L_m, pp):
+    """`sample_energies` of one machine, in scalars: the fluxes (α, β) at the sample's start
+    (``*0``) and end (``*1``) [Wb], the held voltage (``ua``, ``ub``) [V] rotating at
+    ``omega_u``, the rotor speed from ``omega_m0`` to ``omega_m1`` [rad/s] over ``dt`` [s].
+    Returns the terminal, copper and air-gap energies and the magnetic energy's change [J]."""
+    w = dt * dt / 12.0
+    alpha = (omega_m1 - omega_m0) / dt
+    c, s = (math.cos(omega_u * dt), math.sin(omega_u * dt)) if omega_u != 0.0 else (1.0, 0.0)
+    a0, da0, c0, dc0, g0, dg0, w0 = _point_powers(psa0, psb0, pra0, prb0, ua, ub, omega_u, omega_m0, alpha,
+                                                  R_s, R_r, L_s, L_r, L_m, pp)
+    a1, da1, c1, dc1, g1, dg1, w1 = _point_powers(psa1, psb1, pra1, prb1, c * ua - s * ub, s * ua + c * ub,
+                                                  omega_u, omega_m1, alpha, R_s, R_r, L_s, L_r, L_m, pp)
+    return (0.5 * dt * (a0 + a1) + w * (da0 - da1), 0.5 * dt * (c0 + c1) + w * (dc0 - dc1),
+            0.5 * dt * (g0 + g1) + w * (dg0 - dg1), w1 - w0)
 
 
 @_jitable
@@ -336,66 +352,26 @@ def held_sample(lambda_s_ab, lambda_r_ab, u0_s_ab, omega_u, omega_m, dt, R_s, R_
     stator currents and torque at the sample's end go to ``i_s_ab`` (n, 2) [A] and ``tau``
     (n,) [N m] (`currents`, `torque`); the sample's energy books to ``e_terminal``,
     ``e_copper``, ``e_airgap``, ``dW`` (n,) [J] (`sample_energies` with ω_m0 = ω_m1).  The
-    same arithmetic as those vectorised functions, machine by machine: tests/test_machine.py
-    checks them equal to rounding.
+    same per-machine kernels as those functions (`zoh_step_one`, `sample_energy_one`):
+    tests/test_machine.py checks them equal to rounding.
     """
-    w = dt * dt / 12.0
     for k in range(lambda_s_ab.shape[0]):
-        r_s, r_r, l_s, l_r, l_m, pp, om_u = R_s[k], R_r[k], L_s[k], L_r[k], L_m[k], pole_pairs[k], omega_u[k]
+        r_s, r_r, l_s, l_r, l_m, pp = R_s[k], R_r[k], L_s[k], L_r[k], L_m[k], pole_pairs[k]
         psa, psb, pra, prb = lambda_s_ab[k, 0], lambda_s_ab[k, 1], lambda_r_ab[k, 0], lambda_r_ab[k, 1]
         ua, ub = u0_s_ab[k, 0], u0_s_ab[k, 1]
-        # the exact step of eq. 4.3 (flux_zoh_step)
-        inv_d = 1.0 / (l_s * l_r - l_m * l_m)
-        omega_r = pp * omega_m[k]
-        a11 = -r_s * l_r * inv_d + 0j
-        a12 = r_s * l_m * inv_d + 0j
-        a21 = r_r * l_m * inv_d + 0j
-        a22 = -r_r * l_s * inv_d + 1j * omega_r
-        psi_s = psa + 1j * psb
-        psi_r = pra + 1j * prb
-        u0 = ua + 1j * ub
-        n11 = 1j * om_u - a11
-        n22 = 1j * om_u - a22
-        det_n = n11 * n22 - a12 * a21
-        x_s = n22 * u0 / det_n
-        x_r = a21 * u0 / det_n
-        s = 0.5 * (a11 + a22) * dt
-        delta = cmath.sqrt((0.5 * (a11 - a22) * dt) ** 2 + a12 * a21 * dt * dt)
-        e_p = cmath.exp(s + delta)
-        e_m = cmath.exp(s - delta)
-        d2 = delta * delta
-        c0 = 0.5 * (e_p + e_m)
-        if abs(delta) < 1e-3:  # sinh(δ)/δ by its series (truncation δ^6/5040 < 1e-21)
-            c1 = cmath.exp(s) * (1.0 + d2 / 6.0 + d2 * d2 / 120.0)
-        else:
-            c1 = 0.5 * (e_p - e_m) / delta
-        e11 = c0 + c1 * (a11 * dt - s)
-        e22 = c0 + c1 * (a22 * dt - s)
-        e12 = c1 * a12 * dt
-        e21 = c1 * a21 * dt
-        y_s = psi_s - x_s
-        y_r = psi_r - x_r
-        rot = cmath.exp(1j * om_u * dt)
-        new_s = e11 * y_s + e12 * y_r + x_s * rot
-        new_r = e21 * y_s + e22 * y_r + x_r * rot
+        new_s, new_r = zoh_step_one(psa + 1j * psb, pra + 1j * prb, ua + 1j * ub, omega_u[k], pp * omega_m[k], dt,
+                                    r_s, r_r, l_s, l_r, l_m)
         lambda_s_ab[k, 0], lambda_s_ab[k, 1] = new_s.real, new_s.imag
         lambda_r_ab[k, 0], lambda_r_ab[k, 1] = new_r.real, new_r.imag
         # currents and torque at the end (eqs. 4.4, 4.5)
+        inv_d = 1.0 / (l_s * l_r - l_m * l_m)
         isa = (l_r * new_s.real - l_m * new_r.real) * inv_d
         isb = (l_r * new_s.imag - l_m * new_r.imag) * inv_d
         i_s_ab[k, 0], i_s_ab[k, 1] = isa, isb
         tau[k] = 1.5 * pp * (new_s.real * isb - new_s.imag * isa)
-        # the energy books (sample_energies, the rotor speed held)
-        c, sn = (math.cos(om_u * dt), math.sin(om_u * dt)) if om_u != 0.0 else (1.0, 0.0)
-        a0, da0, q0, dq0, g0, dg0, w0 = _point_powers(psa, psb, pra, prb, ua, ub, om_u, omega_m[k], 0.0,
-                                                      r_s, r_r, l_s, l_r, l_m, pp)
-        a1, da1, q1, dq1, g1, dg1, w1 = _point_powers(new_s.real, new_s.imag, new_r.real, new_r.imag,
-                                                      c * ua - sn * ub, sn * ua + c * ub, om_u, omega_m[k], 0.0,
-                                                      r_s, r_r, l_s, l_r, l_m, pp)
-        e_terminal[k] = 0.5 * dt * (a0 + a1) + w * (da0 - da1)
-        e_copper[k] = 0.5 * dt * (q0 + q1) + w * (dq0 - dq1)
-        e_airgap[k] = 0.5 * dt * (g0 + g1) + w * (dg0 - dg1)
-        dW[k] = w1 - w0
+        e_terminal[k], e_copper[k], e_airgap[k], dW[k] = sample_energy_one(
+            psa, psb, pra, prb, new_s.real, new_s.imag, new_r.real, new_r.imag, ua, ub, omega_u[k], omega_m[k],
+            omega_m[k], dt, r_s, r_r, l_s, l_r, l_m, pp)
 
 
 # --------------------------------------------------------------------------- parameters
