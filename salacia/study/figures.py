@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -229,11 +230,13 @@ def strategy_comparison(ds: xr.Dataset, metrics: Sequence[str] = COMPARISON_METR
             if (reasons == "complete").any():
                 ax.text(0.5, 0.6, "did not occur in any case", transform=ax.transAxes, ha="center", fontsize=7)
         ax.set_xticks(x, [s.replace("_", "\n") for s in strategies])
-        ax.set_ylabel(ylabel)
+        # the panel's title names the metric; its y axis the unit only, so that a label
+        # never runs into the panel on its left or above it
+        ax.set_ylabel(ylabel.rsplit("[", 1)[-1].rstrip("]"))
         title = metric_label(metric)
         if metric in limits:
             title += _limit_text(ds, metric, limits[metric])
-        ax.set_title(title)
+        ax.set_title(textwrap.fill(title, 46))
         ax.grid(axis="x", visible=False)
     for ax in axes[len(metrics):]:
         ax.set_visible(False)
