@@ -62,8 +62,8 @@ class LegInstance:
     seabed_params : `seabed.SeabedParams` of the soil under this leg.
     hanging : `jack_house_linear.HangingState`, the leg hanging in its pinions at t = 0.
     ea_element : (n_elements,) axial stiffness EA of every element [N].
-    K_geometric : gravity's geometric stiffness K_G, already in ``K_leg`` (``[leg]
-        geometricStiffness = axial_preload``; None otherwise).
+    K_geometric : gravity's geometric stiffness K_G, already in ``K_leg``
+        (``[leg] geometricStiffness = axial_preload``; None otherwise).
     M_added : hydrodynamic added mass (members, spudcan at its initial gap, trapped water),
         already in ``M_leg`` (``hydrodynamics = morison``; None otherwise); ``f_leg_static``
         and ``m_leg`` are the steel's.

@@ -38,7 +38,7 @@ contact velocity is dropped (it is a strain, ~1e-4, times the leg speed).
 Rack-pinion contact (per pinion)
 --------------------------------
 Mesh displacement, positive when the pinion's pitch point has moved *up* relative to
-the rack point it meshes (θ_p > 0 moves the pitch point down, i.e. lowers the leg):
+the rack point it meshes (θ_p > 0 moves the pitch point down, i.e. lowers the leg)::
 
     δ = w_hull(P) − r_p θ_p − w_rack(s_p),     δ̇ = ẇ_hull(P) − r_p ω_p − ẇ_rack(s_p),
 

@@ -321,16 +321,16 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
 class MorisonElements:
     """The leg elements that carry Morison loads, as plain arrays (`morison_elements`).
 
-    nodes : (n_h,) leg node indices that carry loads (sorted); ``T_hyd`` rows are their
-        translations (3 per node, node-major).
-    end_a, end_b : (m,) positions of each element's end nodes in ``nodes``.
-    element : (m,) leg element indices.
-    axis : (m, 3) unit vector a → b; length (m,) [m]; diameter (m,) [m];
-    cd, cm : (m,) Morison coefficients.
-    s_gauss, w_gauss : Gauss points on [0, 1] and weights.
-    z_top : top of the wetted length [m] (min of still-water level and keel).
-    incidence_a, incidence_b : (n_h, m) 0/1 maps from element ends to nodes (a vectorised
-        scatter-add: F_node = P_a F_a + P_b F_b).
+    - ``nodes`` (n_h,): leg node indices that carry loads (sorted); ``T_hyd`` rows are their
+      translations (3 per node, node-major);
+    - ``end_a``, ``end_b`` (m,): positions of each element's end nodes in ``nodes``;
+    - ``element`` (m,): leg element indices;
+    - ``axis`` (m, 3): unit vector a → b; ``length`` (m,) [m]; ``diameter`` (m,) [m];
+    - ``cd``, ``cm`` (m,): Morison coefficients;
+    - ``s_gauss``, ``w_gauss``: Gauss points on [0, 1] and weights;
+    - ``z_top``: top of the wetted length [m] (min of still-water level and keel);
+    - ``incidence_a``, ``incidence_b`` (n_h, m): 0/1 maps from element ends to nodes (a
+      vectorised scatter-add: F_node = P_a F_a + P_b F_b).
     """
 
     nodes: np.ndarray
@@ -617,14 +617,15 @@ def spudcan_far_field_coefficients(h_over_2r: float) -> np.ndarray:
 class SpudcanHydro:
     """The spudcan's hydrodynamic constants (`spudcan_hydro`), SI.
 
-    mass_far : (5,) added masses in unbounded fluid (surge, sway, heave [kg], roll, pitch [kg m²]).
-    mass_ref : (5,) at the initial gap (what the mass matrix holds).
-    gap_ref : initial gap [m]; radius, height [m]; volume π r² h [m³].
-    table_x : (n,) ln(gap/r) breakpoints; table_c : (4, n−1, 3) PCHIP coefficients of
-        (heave, surge, roll) [kg, kg, kg m²] on them (`spudcan_added_mass_kernel`);
-    tail : (3,) values at the last breakpoint; x_min : ln(min gap / r) of the cap.
-    seabed : gap-dependent (False: constant ``mass_far``).
-    trapped_water : mass [kg] of the water inside a flooded spudcan (0 otherwise).
+    - ``mass_far`` (5,): added masses in unbounded fluid (surge, sway, heave [kg], roll,
+      pitch [kg m²]);
+    - ``mass_ref`` (5,): at the initial gap (what the mass matrix holds);
+    - ``gap_ref``: initial gap [m]; ``radius``, ``height`` [m]; ``volume`` π r² h [m³];
+    - ``table_x`` (n,): ln(gap/r) breakpoints; ``table_c`` (4, n−1, 3): PCHIP coefficients of
+      (heave, surge, roll) [kg, kg, kg m²] on them (`spudcan_added_mass_kernel`);
+    - ``tail`` (3,): values at the last breakpoint; ``x_min``: ln(min gap / r) of the cap;
+    - ``seabed``: gap-dependent (False: constant ``mass_far``);
+    - ``trapped_water``: mass [kg] of the water inside a flooded spudcan (0 otherwise).
     """
 
     mass_far: np.ndarray
