@@ -37,7 +37,7 @@ def main(argv=None) -> int:
         t1 = time.perf_counter()
         model = build_model(cfg, bem_cache_dir=str(ROOT / cfg.hull.bem_cache_dir))
         t2 = time.perf_counter()
-        Simulation(cfg, model=model).run(0.01, lambda t, out: None)
+        Simulation(model).run(0.01, lambda t, out: None)
         t3 = time.perf_counter()
         print(f"case {k} ({'cold' if k == 0 else 'warm'} worker): load and check {t1 - t0:.2f} s, build_model "
               f"{t2 - t1:.2f} s, Simulation and its first 0.01 s {t3 - t2:.2f} s, total {t3 - t0:.2f} s")

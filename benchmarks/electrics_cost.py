@@ -45,7 +45,7 @@ def main(argv=None) -> int:
     cfg = load_config(root / args.config, {"control.law": "dtc", "control.samplingFrequency": "25000",
                                            "simulation.integrator": "fast"})
     model = build_model(cfg, bem_cache_dir=str(root / cfg.hull.bem_cache_dir))
-    sim = triton.Simulation(cfg, model=model)
+    sim = triton.Simulation(model)
     y = np.asarray(sim.run(0.05, lambda t, out: None), dtype=float)  # the running state at 0.05 s
     P, ctl = sim.P, sim._loop_args
     o = P.offset

@@ -46,7 +46,7 @@ def _loop_electrics(n, ls, lr, u0, omega_u, omega_m, P):
 
 def measure(dc_link: str, n: int, repeats: int) -> dict:
     cfg = default_config().with_overrides({"hull.hydrodynamics": "frequency", "inverter.dcLink": dc_link})
-    sim = Simulation(cfg, build_model(cfg))
+    sim = Simulation(build_model(cfg))
     m = sim.P.machines.R_s.size
     rng = np.random.default_rng(0)
     ls = rng.normal(size=(m, 2))

@@ -64,7 +64,7 @@ def run_variant(name: str, duration: float, rate: float) -> dict:
     cfg = load_config(ROOT / "config.ini", over)
     t0 = time.perf_counter()
     model = build_model(cfg, bem_cache_dir=str(ROOT / cfg.hull.bem_cache_dir))
-    sim = Simulation(cfg, model=model)
+    sim = Simulation(model)
     sim.run(0.01, lambda t, o: None)
     t_build = time.perf_counter() - t0
     g = model.geometry
@@ -130,7 +130,7 @@ def _speed_case(morison: bool, duration: float) -> float:
 
     cfg = load_config(ROOT / "config.ini", {**THESIS_HULL, **(M if morison else {})})
     model = build_model(cfg, bem_cache_dir=str(ROOT / cfg.hull.bem_cache_dir))
-    sim = Simulation(cfg, model=model)
+    sim = Simulation(model)
     sim.run(0.01, lambda t, o: None)
     t1 = time.perf_counter()
     sim.run(duration, lambda t, o: None)

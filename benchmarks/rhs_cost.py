@@ -38,7 +38,7 @@ def main(argv=None) -> int:
     from salacia.geometrybuilder import build_model
 
     cfg = load_config(ROOT / args.config, {"control.law": "dtc", "control.samplingFrequency": "25000"})
-    sim = triton.Simulation(cfg, model=build_model(cfg, bem_cache_dir=str(ROOT / cfg.hull.bem_cache_dir)))
+    sim = triton.Simulation(build_model(cfg, bem_cache_dir=str(ROOT / cfg.hull.bem_cache_dir)))
     y = sim.run(0.05, lambda t, out: None)
     P, o = sim.P, sim.P.offset
     lg = P.legs[0]

@@ -65,7 +65,7 @@ def run_case(name: str, duration: float) -> dict:
                                       "simulation.integrator": integrator, **(extra[0] if extra else {})})
     t0 = time.perf_counter()
     model = build_model(cfg, bem_cache_dir=str(ROOT / cfg.hull.bem_cache_dir))
-    sim = Simulation(cfg, model=model)
+    sim = Simulation(model)
     sim.run(0.01, lambda t, o: None)  # compile / load the numba cache
     t_build = time.perf_counter() - t0
     # wall time in the fast path's compiled electrics and mechanics, steps (`triton._run_windows`)

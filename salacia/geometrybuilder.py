@@ -34,11 +34,13 @@ from salacia.drives import checks as drive_checks
 from salacia.errors import InputError, InputWarning
 from salacia.hull import checks as hull_checks
 from salacia.sea import checks as sea_checks
-from salacia.drives.machine import MachineParameters
+from salacia.drives import dclink
+from salacia.drives.control.controllers import ControlParameters, DrivePlant
+from salacia.drives.machine import DataSheet, MachineParameters
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Model", "LegInstance", "build_model", "check_model", "check_inputs", "check_run", "input_problems", "leg_modes", "modes_table", "main", "N_REPORTED_MODES"]
+__all__ = ["Model", "LegInstance", "build_model", "drive_plant", "static_model_inputs", "check_model", "check_inputs", "check_run", "input_problems", "leg_modes", "modes_table", "main", "N_REPORTED_MODES"]
 
 #: modes in the report and the results file (thesis Figure 5.6)
 N_REPORTED_MODES = 6
@@ -120,6 +122,13 @@ class Model(LegInstance):
     hull : `hull.HullModel` (BEM at the initial draught).
     modes : `leg.Modes`, the first modes of the leg held by the jack house, hull fixed.
     machine : `machine.MachineParameters` of every jacking machine.
+    control : `salacia.drives.control.controllers.ControlParameters` of the run (``[control]``).
+    drives : `salacia.drives.control.controllers.DrivePlant`, what the controller drives.
+    dc_link : `salacia.drives.dclink.DcLinkParameters` of the shared bus (``[inverter]
+        dcLink = chopper``; None: an ideal bus).
+
+    The static part depends on `static_model_inputs` of ``cfg`` alone; `for_run` gives the
+    model of a config that differs only in the rest (the run's part is rebuilt).
     """
 
     cfg: Config
@@ -128,7 +137,23 @@ class Model(LegInstance):
     hull: hull_model.HullModel
     modes: leg.Modes
     machine: MachineParameters
+    control: ControlParameters = field(default=None, kw_only=True)
+    drives: DrivePlant = field(default=None, repr=False, kw_only=True)
+    dc_link: dclink.DcLinkParameters | None = field(default=None, repr=False, kw_only=True)
     leg_instances: tuple = field(default=(), repr=False, kw_only=True)
+
+    def for_run(self, cfg: Config) -> "Model":
+        """This model for a run of ``cfg``: the static part shared (no new BEM or
+        eigen-analysis), the run's part (`run_parts`) built from ``cfg``.  ``cfg`` may differ
+        from the model's own config only outside `static_model_inputs` (wave height and
+        phase, the run's settings, ``[control]``, ``[inverter]``, ``[output]``); ValueError
+        otherwise."""
+        if cfg is self.cfg:
+            return self
+        if static_model_inputs(cfg) != static_model_inputs(self.cfg):
+            raise ValueError("the model was built from a config that differs from the run's in a "
+                             "section the static model depends on; build the model from this config")
+        return replace(self, cfg=cfg, **run_parts(cfg))
 
     @cached_property
     def legs(self) -> tuple[LegInstance, ...]:
@@ -152,7 +177,7 @@ class Model(LegInstance):
             "Salacia static model",
             f"  {self.n_legs} leg(s) at (x, y) = {at} m from the hull centroid",
             f"  leg: {g.n_nodes} nodes, {g.n_elements} elements, {g.n_dof} DOF; "
-            f"mass {self.m_leg / 1e3:.1f} t (incl. spudcan {self.leg_params.m_spudcan / 1e3:.0f} t)",
+            f"mass {self.m_leg / 1e3:.1f} t (incl. spudcan {self.leg_params.spudcan_mass / 1e3:.0f} t)",
             f"  hull: draught {h.draught:.3f} m, centroid z = {h.z_hull:.3f} m, "
             f"keel z = {self.house.z_keel:.3f} m",
             f"  hull BEM at T = {2 * math.pi / h.omega:.2f} s: A33 = {h.added_mass[2, 2]:.4g} kg, "
@@ -407,7 +432,40 @@ def build_model(cfg: Config, bem_cache_dir=None) -> Model:
                       kinds=modes_all.kinds[:N_REPORTED_MODES])
     own = {f: getattr(l0, f) for f in LegInstance.__dataclass_fields__}
     return Model(cfg=cfg, a0=a0, a1=a1, hull=hull, modes=modes, machine=machine,
-                 leg_instances=legs if len(legs) > 1 else (), **own)
+                 leg_instances=legs if len(legs) > 1 else (), **run_parts(cfg), **own)
+
+
+def static_model_inputs(cfg: Config):
+    """The part of a config the static model depends on (not the wave height/phase/ramp,
+    the run, output, control and inverter settings)."""
+    sim = cfg.simulation
+    return (cfg.leg, cfg.jacking, cfg.guides, cfg.seabed, cfg.machine, cfg.hull,
+            replace(cfg.sea, wave_height=0.0, wave_phase=0.0),
+            (sim.use_consistent_mass_method, sim.allow_rotary_inertia, sim.allow_shear,
+             sim.structural_damping_ratio))
+
+
+def drive_plant(cfg: Config) -> DrivePlant:
+    """What the controller of ``cfg`` drives (`DrivePlant`): the machines' circuit and data
+    sheet, the pinion array of every leg, the gear, the pinion's inertia and the legs' steel
+    mass (``[machine]``, ``[jacking]``, ``[leg]``, ``[vessel]``); cheap (no FE model)."""
+    jp = jacking.JackingParameters.from_config(cfg)
+    n_legs = cfg.n_legs
+    return DrivePlant(machine=MachineParameters.from_config(cfg), sheet=DataSheet.from_config(cfg.machine),
+                      n_chords=jacking.N_CHORDS * n_legs, n_levels=jp.n_levels, gear_ratio=jp.n_gear,
+                      r_pinion=jp.r_pinion, J_pinion=float(cfg.jacking.pinion_inertia),
+                      m_legs=n_legs * leg.leg_mass(leg.LegParameters.from_config(cfg)),
+                      leg_xy=tuple((float(x), float(y)) for x, y in zip(cfg.vessel.leg_x, cfg.vessel.leg_y)))
+
+
+def run_parts(cfg: Config) -> dict:
+    """The run's part of a `Model` from ``cfg``: ``control`` (`ControlParameters`),
+    ``drives`` (`drive_plant`) and ``dc_link`` (``[inverter] dcLink = chopper``, else None)."""
+    drives = drive_plant(cfg)
+    dc_link = (dclink.parameters_from_config(cfg.inverter, drives.n_machines, cfg.machine.rated_power,
+                                             cfg.machine.efficiency)
+               if cfg.inverter.dc_link == "chopper" else None)
+    return {"control": ControlParameters.from_config(cfg), "drives": drives, "dc_link": dc_link}
 
 
 def check_model(cfg: Config) -> None:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import cached_property
 
 import numba as nb
@@ -39,7 +39,7 @@ from salacia.config import Config
 from salacia.sea.waves import IrregularSea, SeaState
 
 __all__ = ["STATE_BLOCKS", "StateLayout", "state_layout", "StateOffsets", "LegBasis", "leg_basis", "Plant", "HullArrays",
-           "LegArrays", "MachineArrays", "RunOptions", "build_plant", "modal_damping", "static_model_inputs",
+           "LegArrays", "MachineArrays", "RunOptions", "build_plant", "modal_damping",
            "mechanics_rhs", "full_rhs", "updated_histories", "initial_history", "observed_leg_state",
            "leg_interface_forces", "leg_interface_at", "spudcan_reaction", "spudcan_positions",
            "initial_state", "mechanical_energy", "leg_hydro_loads"]
@@ -303,7 +303,7 @@ HydroArrays = namedtuple("HydroArrays", [
     "T_hyd", "cols", "ref", "end_a", "end_b", "axis", "length", "diameter", "cd", "cm", "s_gauss", "w_gauss",
     "z_top", "wave_a", "wave_omega", "wave_k", "wave_psi", "wave_phase", "depth", "rho", "ramp",
     "current_speed", "current_direction", "current_exponent", "current_power", "spud_on", "spud_seabed", "spud_U",
-    "spud_G", "spud_ref", "spud_radius", "spud_height", "table_x", "table_c", "table_tail", "mass_far3", "x_min",
+    "spud_G", "spud_ref", "spudcan_radius", "spudcan_height", "table_x", "table_c", "table_tail", "mass_far3", "x_min",
     "mass_ref5", "cd_heave", "cd_lateral"])
 HydroArrays.__doc__ = """Leg and spudcan hydrodynamics of one leg for the compiled right-hand side
 (`salacia.leg.hydro`; built by `_hydro_arrays`).
@@ -319,7 +319,7 @@ for both products), ``ref`` (n_h, 3) their reference positions [m]; the element 
 ``current_speed`` [m/s], ``current_direction`` [rad], ``current_exponent``,
 ``current_power``.  Spudcan (``spud_on``): ``spud_seabed`` (gap-dependent added mass),
 ``spud_U`` (n_x, 5) basis rows of its surge, sway, heave, roll, pitch and ``spud_G`` = UᵀU,
-``spud_ref`` (3,) its centre at q = 0 [m], ``spud_radius``, ``spud_height`` [m], the table
+``spud_ref`` (3,) its centre at q = 0 [m], ``spudcan_radius``, ``spudcan_height`` [m], the table
 of `leg_hydro.spudcan_added_mass_kernel` (``table_x``, ``table_c``, ``table_tail``,
 ``mass_far3``, ``x_min``), ``mass_ref5`` (5,) the added masses in the mass matrix [kg,
 kg m²], ``cd_heave``, ``cd_lateral``."""
@@ -377,16 +377,6 @@ def rigid_body_share(leg_model, basis: LegBasis) -> np.ndarray:
     share = np.sum(phi * phi, axis=1)
     # round-off (1e-15) snapped, so that rigid and elastic coordinates get exactly 0 and a0
     return np.ascontiguousarray(np.where(share > 1.0 - 1e-9, 1.0, np.where(share < 1e-9, 0.0, share)))
-
-
-def static_model_inputs(cfg: Config):
-    """The part of a config the static model depends on (not the wave height/phase/ramp,
-    the run, output, control and inverter settings)."""
-    sim = cfg.simulation
-    return (cfg.leg, cfg.jacking, cfg.guides, cfg.seabed, cfg.machine, cfg.hull,
-            replace(cfg.sea, wave_height=0.0, wave_phase=0.0),
-            (sim.use_consistent_mass_method, sim.allow_rotary_inertia, sim.allow_shear,
-             sim.structural_damping_ratio))
 
 
 def spudcan_positions(obs_dof, spudcan_node: int) -> np.ndarray:
@@ -614,7 +604,7 @@ def _leg_hydro_parts(t, x, xd, q, v, lg):
     if h.spud_on:
         s = lg.spud6
         if h.spud_seabed:
-            m3, dm3 = leg_hydro.spudcan_added_mass_kernel(lg.z_tip_ref + q[s + 2], h.spud_radius, h.spud_height,
+            m3, dm3 = leg_hydro.spudcan_added_mass_kernel(lg.z_tip_ref + q[s + 2], h.spudcan_radius, h.spudcan_height,
                                                           h.table_x, h.table_c, h.table_tail, h.mass_far3, h.x_min)
             m5 = np.array([m3[1], m3[1], m3[0], m3[2], m3[2]])
             dm5 = np.array([dm3[1], dm3[1], dm3[0], dm3[2], dm3[2]])
@@ -622,7 +612,7 @@ def _leg_hydro_parts(t, x, xd, q, v, lg):
             f_gap = leg_hydro.spudcan_gap_forces(v[s:s + 5].copy(), dm5)
         f_sp = leg_hydro.spudcan_fluid_forces(h.spud_ref + q[s:s + 3], v[s:s + 3].copy(), t, r, h.wave_a,
                                               h.wave_omega, h.wave_k, h.depth, h.wave_psi, h.wave_phase, h.rho,
-                                              h.spud_radius, h.spud_height, m5[:3].copy(), h.cd_heave,
+                                              h.spudcan_radius, h.spudcan_height, m5[:3].copy(), h.cd_heave,
                                               h.cd_lateral, h.current_speed, h.current_direction,
                                               h.current_exponent, h.current_power)
     return F, f_gap, f_sp, m5, dmass
@@ -835,7 +825,7 @@ def mechanical_energy(y, model, bases, P: Plant) -> float:
         h = la.hydro
         if la.hydro_on and h.spud_on and h.spud_seabed:
             q5, v5 = h.spud_U.T @ x, h.spud_U.T @ xd
-            m3, _ = leg_hydro.spudcan_added_mass_kernel(la.z_tip_ref + q5[2], h.spud_radius, h.spud_height,
+            m3, _ = leg_hydro.spudcan_added_mass_kernel(la.z_tip_ref + q5[2], h.spudcan_radius, h.spudcan_height,
                                                         h.table_x, h.table_c, h.table_tail, h.mass_far3, h.x_min)
             dm = np.array([m3[1], m3[1], m3[0], m3[2], m3[2]]) - h.mass_ref5
             e += 0.5 * float(np.sum(dm * v5 * v5))

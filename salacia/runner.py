@@ -438,7 +438,7 @@ def run_simulation(cfg: Config, run_id: str | None = None, output_dir=None, prog
         if model is None:
             with feedback.console_progress(progress_on):
                 model = build_model(cfg, bem_cache_dir=cfg.hull.bem_cache_dir)
-        sim = Simulation(cfg, model, options)
+        sim = Simulation(model.for_run(cfg), options)
         guard.raising = False  # from here a first signal stops the run within `triton.STOP_POLL_SPAN`
         try:
             run_id, run_dir = new_run_dir(parent, run_id)

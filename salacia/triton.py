@@ -39,7 +39,6 @@ from scipy.integrate import RK45
 
 from salacia.drives.control import controllers as control
 from salacia.drives.control import kernels as control_kernels
-from salacia.drives import dclink
 from salacia.drives import energy as drive_energy
 from salacia.jackhouse import contacts as jacking
 from salacia.leg import truss as leg
@@ -52,7 +51,7 @@ from salacia.io.interrupts import Interrupted
 from salacia.plant import (LegBasis, Plant, RunOptions, StateLayout, build_plant, full_rhs, initial_history,
                            initial_state, leg_basis, leg_hydro_loads, leg_interface_at, leg_interface_forces,
                            mechanics_rhs, observed_leg_state, spudcan_positions, spudcan_reaction, state_layout,
-                           static_model_inputs, updated_histories)
+                           updated_histories)
 
 log = logging.getLogger(__name__)
 
@@ -636,18 +635,19 @@ class Simulation:
 
     Parameters
     ----------
-    cfg : validated configuration.
-    model : the built `geometrybuilder.Model` (from ``cfg``, or from a config that differs
-        only in what the static model does not depend on).
+    model : the built `geometrybuilder.Model` of the run; its ``cfg`` is the run's
+        configuration (`geometrybuilder.Model.for_run` gives it for another config that
+        differs only in what the static model does not depend on).
     options : `RunOptions` (integrator, brake, radiation damping).
     """
 
-    def __init__(self, cfg: Config, model, options: RunOptions = RunOptions()):
+    def __init__(self, model, options: RunOptions = RunOptions()):
+        if isinstance(model, Config):
+            raise TypeError("Simulation(model, options): the model carries its config; for another "
+                            "config use Simulation(model.for_run(cfg), options)")
+        cfg = model.cfg
         self.cfg = cfg
         self.model = model
-        if static_model_inputs(model.cfg) != static_model_inputs(cfg):
-            raise ValueError("the model was built from a config that differs from the run's in a "
-                             "section the static model depends on; build the model from this config")
         self.options = options
         self.integrator = options.integrator or cfg.simulation.integrator
         if self.integrator not in ("rk45", "fast"):
@@ -658,10 +658,7 @@ class Simulation:
         self.brake = options.brake
         self.P = build_plant(model, self.bases, cfg, options)
         self.v_dc = float(cfg.inverter.dc_voltage)  # the bus at t = 0 (its no-load voltage)
-        n_machines = int(self.P.machines.R_s.size)
-        self.dc_link = (dclink.parameters_from_config(cfg.inverter, n_machines, cfg.machine.rated_power,
-                                                      cfg.machine.efficiency)
-                        if cfg.inverter.dc_link == "chopper" else None)
+        self.dc_link = model.dc_link
         self.dc_args = self.dc_link.kernel_args() if self.dc_link is not None else np.zeros(0)
         self.f_s = float(cfg.control.sampling_frequency)
         self.T_s = 1.0 / self.f_s
@@ -683,10 +680,7 @@ class Simulation:
 
     def reset(self):
         """Fresh controller and initial state (every `run` starts from t = 0)."""
-        jp = self.model.jacking_params
-        self.controller = None if self.brake else control.build_controller(
-            self.cfg, self.model.machine, jacking.N_CHORDS * self.model.n_legs, jp.n_levels, jp.n_gear, jp.r_pinion,
-            leg_xy=np.array([lm.axis_xy for lm in self.model.legs]))
+        self.controller = None if self.brake else control.build_controller(self.model.control, self.model.drives)
         self.y0, self.command0 = initial_state(self.model, self.bases, self.layout, self.controller,
                                                self.cfg, self.v_dc, brake=self.brake)
         self.dc = np.array([self.v_dc, 0.0])  # the shared bus: voltage [V], chopper switch
@@ -971,6 +965,7 @@ class Simulation:
             out["_energy"] = energy.copy()
             out["dc_link_voltage"] = float(self.dc[0])
             out["_state"] = yy.copy()
+            out["_history"] = history.copy()
             return t, out
 
         def emit(kk, yy, cmd, sampled=None):

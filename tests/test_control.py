@@ -11,6 +11,7 @@ the PI.  The plant in the closed-loop checks is the exact zero-order-hold flux s
 """
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -34,6 +35,7 @@ from salacia.drives.control.kernels import (
     takahashi_table,
 )
 from salacia.drives.inverter import SWITCHING_STATES, switching_voltages_ab
+from salacia.geometrybuilder import drive_plant
 from salacia.drives.machine import MachineParameters, currents, flux_zoh_step, steady_state, torque
 
 V_DC = 560.0
@@ -46,9 +48,9 @@ def _config(**overrides):
 
 
 def _controller(cfg, n_chords=1, n_levels=1):
-    mp = MachineParameters.from_config(cfg)
-    ctl = build_controller(cfg, mp, n_chords, n_levels, cfg.jacking.gear_ratio, cfg.jacking.pitch_radius)
-    return ctl, mp
+    plant = replace(drive_plant(cfg), n_chords=n_chords, n_levels=n_levels)
+    ctl = build_controller(ControlParameters.from_config(cfg), plant)
+    return ctl, plant.machine
 
 
 def _tables():

@@ -140,7 +140,7 @@ def _lowering_run(dc_link: str, duration: float = 2.0):
         "simulation.allowWaveOscillations": False, "sea.waveHeight": 0.0, "simulation.duration": duration,
         "simulation.legHandlingVelocity": 0.01, "simulation.setpointRampTime": 0.5, "inverter.dcLink": dc_link,
         "hull.hydrodynamics": "frequency", "jacking.gearEfficiency": 0.95, "output.rate": 1000.0})
-    sim = Simulation(cfg, build_model(cfg))
+    sim = Simulation(build_model(cfg))
     v, last, series = [], {}, {"t": [], "omega_r": [], "F": [], "omega_p": []}
 
     def on_output(t, out):
@@ -232,7 +232,7 @@ def test_an_undersized_chopper_trips_the_drives_on_dc_overvoltage():
         "simulation.allowWaveOscillations": False, "sea.waveHeight": 0.0, "simulation.duration": 2.0,
         "simulation.legHandlingVelocity": 0.01, "simulation.setpointRampTime": 0.5, "inverter.dcLink": "chopper",
         "inverter.chopperPowerRatio": 0.02, "hull.hydrodynamics": "frequency"})
-    sim = Simulation(cfg, build_model(cfg))
+    sim = Simulation(build_model(cfg))
     with pytest.raises(DriveTrip) as info:
         sim.run(2.0, lambda t, o: None)
     trip = info.value.trip
@@ -277,7 +277,7 @@ def test_the_books_close_on_the_rk45_reference_path():
         "simulation.allowWaveOscillations": False, "sea.waveHeight": 0.0, "simulation.integrator": "rk45",
         "simulation.legHandlingVelocity": 0.01, "simulation.setpointRampTime": 0.005, "inverter.dcLink": "chopper",
         "hull.hydrodynamics": "frequency"})
-    sim = Simulation(cfg, build_model(cfg))
+    sim = Simulation(build_model(cfg))
     last = {}
     sim.run(0.01, lambda t, o: last.__setitem__("books", o["_energy"]))
     w = sim.extremes.work.sum(axis=0)

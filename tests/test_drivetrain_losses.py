@@ -62,7 +62,7 @@ def still_water_lowering():
     for eta in (1.0, 0.9):
         cfg = default_config().with_overrides({**base, "jacking.gearEfficiency": eta})
         model = build_model(cfg)
-        sim = Simulation(cfg, model)
+        sim = Simulation(model.for_run(cfg))
         taus = []
         sim.run(10.0, lambda t, o: taus.append(np.mean(o["machine_torque"])) if t >= 7.0 else None)
         out[eta] = (float(np.mean(taus)), model)

@@ -234,7 +234,7 @@ def test_coupled_right_hand_side_uses_the_hull_alone_terms_at_the_current_draugh
     from salacia import plant, triton
 
     cfg, model = coupled
-    sim = triton.Simulation(cfg, model, plant.RunOptions(integrator="fast"))
+    sim = triton.Simulation(model.for_run(cfg), plant.RunOptions(integrator="fast"))
     lay, P = sim.layout, sim.P
     h = P.hull
     assert h.draughts.size == 4 and lay.n_rad == model.hull.n_radiation_states == model.hull.radiation_arrays()[-1][-1]

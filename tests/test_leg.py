@@ -216,7 +216,7 @@ def test_translational_mass_equals_sum_rho_a_l_plus_spudcan(cfg, mass, n_sub):
     geometry = leg.build_leg_geometry(params)
     _, M = leg.leg_matrices(params, geometry)
     Rf = rigid_fields(geometry.nodes)
-    m_exact = exact_member_mass(params) + params.m_spudcan
+    m_exact = exact_member_mass(params) + params.spudcan_mass
     for a in range(3):
         assert abs(Rf[:, a] @ (M @ Rf[:, a]) / m_exact - 1.0) < 1e-12
         # cross terms between translations vanish (no mass coupling x-y-z)
@@ -403,9 +403,9 @@ def test_leg_geometry_tables(cfg, n_sub):
         top_of = [diag[k][np.argmax(lvl[k])] for k in order]
         bottom_of = [diag[k][np.argmin(lvl[k])] for k in order]
         assert all(top_of[k] == bottom_of[k + 1] for k in range(n - 1))     # zig-zag, not parallel
-    # spudcan: on the axis at h_spudcan/2 + clearance (eq. 5.4), tied to the 3 bottom chord nodes
+    # spudcan: on the axis at spudcan_height/2 + clearance (eq. 5.4), tied to the 3 bottom chord nodes
     s = g.spudcan_node
-    np.testing.assert_allclose(g.nodes[s], [0.0, 0.0, 0.5 * params.h_spudcan + params.spudcan_clearance],
+    np.testing.assert_allclose(g.nodes[s], [0.0, 0.0, 0.5 * params.spudcan_height + params.spudcan_clearance],
                                atol=tol)
     assert abs(g.z_spudcan_tip - params.spudcan_clearance) < tol
     links = g.elements[g.element_type == leg.LINK]

@@ -255,7 +255,7 @@ def test_seabed_table_is_monotone_and_matches_its_source():
                        rtol=0.0, atol=5e-6)
     p = leg.LegParameters()
     sh = lh.spudcan_hydro(p, lh.LegHydroParameters(model="morison", spudcan_min_gap=0.0))
-    r = p.r_spudcan
+    r = p.spudcan_radius
     scale = np.array([RHO * r ** 3, RHO * r ** 3, RHO * r ** 5])
     for row in table:
         m, _ = _kernel(row[0] * r, sh)
@@ -331,7 +331,7 @@ def test_spudcan_heave_oscillation_far_from_the_seabed_has_the_added_mass_freque
     √(k/m) by a factor 2.6)."""
     p = leg.LegParameters()
     sh = lh.spudcan_hydro(p, lh.LegHydroParameters(model="morison"))
-    m_s, k = p.m_spudcan, 2.0e7
+    m_s, k = p.spudcan_mass, 2.0e7
     z_eq = 160.0
     rhs, energy, u = _spring_mass(sh, m_s, k, z_eq)
     x_eq = (z_eq - sh.gap_ref) / u
@@ -342,7 +342,7 @@ def test_spudcan_heave_oscillation_far_from_the_seabed_has_the_added_mass_freque
     up = np.flatnonzero((dx[:-1] < 0) & (dx[1:] >= 0))
     tz = t[up] - dx[up] * (t[up + 1] - t[up]) / (dx[up + 1] - dx[up])
     period = np.mean(np.diff(tz))
-    m_far = lh.spudcan_far_field_coefficients(p.h_spudcan / (2 * p.r_spudcan))[0] * RHO * p.r_spudcan ** 3
+    m_far = lh.spudcan_far_field_coefficients(p.spudcan_height / (2 * p.spudcan_radius))[0] * RHO * p.spudcan_radius ** 3
     omega_ref = math.sqrt(k / (m_s + m_far))
     assert 2 * math.pi / period == pytest.approx(omega_ref, rel=0.01)
     assert math.sqrt(k / m_s) / omega_ref > 2.5
@@ -357,7 +357,7 @@ def test_gap_dependent_mass_conserves_energy_with_its_velocity_terms():
     sh = lh.spudcan_hydro(p, lh.LegHydroParameters(model="morison", spudcan_min_gap=0.0))
     drift = {}
     for with_terms in (True, False):
-        rhs, energy, u = _spring_mass(sh, p.m_spudcan, 2.0e7, 0.85, with_gap_forces=with_terms)
+        rhs, energy, u = _spring_mass(sh, p.spudcan_mass, 2.0e7, 0.85, with_gap_forces=with_terms)
         y0 = [0.0, 0.0]  # at the initial gap 1.4 m, at rest; the spring pulls it to 0.3 m
         sol = solve_ivp(rhs, (0.0, 8.0), y0, rtol=1e-11, atol=1e-13, max_step=0.005)
         gaps = sh.gap_ref + sol.y[0] * u
@@ -390,7 +390,7 @@ def _static_heel(cfg, model, moment, axis):
     returns the hull's heel [rad]."""
     key = id(model)
     if key not in _STATICS:
-        sim = triton.Simulation(cfg, model, plant.RunOptions(integrator="fast", brake=True))
+        sim = triton.Simulation(model.for_run(cfg), plant.RunOptions(integrator="fast", brake=True))
         b = sim.layout.blocks
         rng = lambda name: np.arange(b[name].start, b[name].stop)  # noqa: E731
         pos = np.r_[rng("hull_q"), rng("leg_x"), rng("pinion_angle")]
@@ -511,7 +511,7 @@ def test_defaults_leave_the_thesis_model_untouched(hydro_model):
     assert not np.any(m.hull.leg_restoring)
     K_s, M_s = leg.leg_matrices(m.leg_params, m.geometry)
     assert (abs(m.M_leg - M_s)).max() == 0.0 and (abs(m.K_leg - K_s)).max() == 0.0
-    sim = triton.Simulation(cfg, m, plant.RunOptions(integrator="fast"))
+    sim = triton.Simulation(m.for_run(cfg), plant.RunOptions(integrator="fast"))
     la = sim.P.legs[0]
     assert la.hydro_on is False
     assert np.allclose(la.damp[la.omega2 == 0.0], m.a0)
@@ -521,7 +521,7 @@ def test_defaults_leave_the_thesis_model_untouched(hydro_model):
     ez = np.zeros(m.geometry.n_dof)
     ez[2::6] = 1.0
     heave_added = ez @ (mh.M_added @ ez)
-    assert heave_added > 4.0 * mh.leg_params.m_spudcan
+    assert heave_added > 4.0 * mh.leg_params.spudcan_mass
 
 
 def test_hydro_added_mass_in_the_leg_mass_matrix(hydro_model):
@@ -557,7 +557,7 @@ def test_rigid_body_damping_off_leaves_the_deformation_damped():
     damping, every other coordinate (share 0) a0 + a1 ω² as before."""
     cfg = load_config(ROOT / "config.ini", {"leg.rigidBodyRayleighDamping": "false"})
     m = build_model(cfg, bem_cache_dir=str(ROOT / ".cache/bem"))
-    sim = triton.Simulation(cfg, m, plant.RunOptions(integrator="fast"))
+    sim = triton.Simulation(m.for_run(cfg), plant.RunOptions(integrator="fast"))
     la, basis = sim.P.legs[0], sim.basis
     share = plant.rigid_body_share(m, basis)
     rigid = basis.omega2 == 0.0
@@ -582,7 +582,7 @@ def _hydro_energy_run(drag: bool, duration: float = 0.5):
                      "leg.spudcanHeaveDragCoefficient": z, "leg.spudcanLateralDragCoefficient": z})
     cfg = load_config(ROOT / "config.ini", over)
     m = build_model(cfg, bem_cache_dir=str(ROOT / ".cache/bem"))
-    sim = triton.Simulation(cfg, m, plant.RunOptions(integrator="fast", brake=True, radiation_damping=False))
+    sim = triton.Simulation(m.for_run(cfg), plant.RunOptions(integrator="fast", brake=True, radiation_damping=False))
     v = np.zeros(m.geometry.n_dof)
     v[2::6], v[0::6] = -0.05, 0.2
     kick = sim.basis.T.T @ (m.M_leg @ v)
@@ -635,7 +635,7 @@ def test_results_hydrodynamic_loads_in_a_uniform_current_match_the_drag_formula(
     speed = np.linalg.norm(u_n, axis=1)
     members = (0.5 * rho * me.cd * me.diameter * me.length * (tb - ta) * speed)[:, None] * u_n
     lp = model.leg_params
-    spud = 0.5 * rho * cfg.leg.spudcan_lateral_drag_coefficient * 2.0 * lp.r_spudcan * lp.h_spudcan * u_c ** 2
+    spud = 0.5 * rho * cfg.leg.spudcan_lateral_drag_coefficient * 2.0 * lp.spudcan_radius * lp.spudcan_height * u_c ** 2
     with open_results(tmp_path / "current" / "results.nc") as ds:
         for name, s in LEG_HYDRO_SERIES.items():
             assert ds[name].attrs["units"] == s.units

@@ -137,7 +137,7 @@ def test_default_trip_limits_are_the_data_sheet_ratios(model):
     # vhz_closed 438 A, 0.93 × breakdown; vhz_open 421 A, 0.85 ×: none may trip (margin >= 1.25).
     from salacia.drives import machine
 
-    sim = triton.Simulation(load_config(CONFIG, FAST), model, RunOptions())
+    sim = triton.Simulation(model.for_run(load_config(CONFIG, FAST)), RunOptions())
     lim = protection.limits_from_config(sim.cfg, model, sim.layout)
     assert lim.current_peak == pytest.approx(5.0 * np.sqrt(2.0) * 98.0, rel=1e-12)
     assert lim.speed == pytest.approx(1.5 * 4.0 * np.pi * 50.0 / 4.0, rel=1e-12)
@@ -293,7 +293,7 @@ def test_leg_driven_past_the_rack_end_stops(tmp_path):
 
 @pytest.fixture(scope="module")
 def sim(model):
-    return triton.Simulation(load_config(CONFIG, FAST), model, RunOptions())
+    return triton.Simulation(model.for_run(load_config(CONFIG, FAST)), RunOptions())
 
 
 @pytest.mark.parametrize("block, entry, value, words", [

@@ -22,7 +22,7 @@ def standing_leg():
         "seabed.model": "yield_surface", "leg.spudcanClearance": 0.0, "sea.waveHeight": 0.0,
         "simulation.allowWaveOscillations": False})
     model = build_model(cfg)
-    return cfg, model, Simulation(cfg, model, RunOptions(brake=True))
+    return cfg, model, Simulation(model.for_run(cfg), RunOptions(brake=True))
 
 
 def test_plant_reaction_is_the_kernel_at_the_tip(standing_leg):
@@ -36,7 +36,7 @@ def test_plant_reaction_is_the_kernel_at_the_tip(standing_leg):
     q[s + 3], q[s + 4], q[s], q[s + 1] = 2e-4, -1e-4, 3e-3, -2e-3
     hist = np.zeros(6)
     F, M, pen = spudcan_reaction(q, v, hist, la)
-    arm = 0.5 * model.leg_params.h_spudcan
+    arm = 0.5 * model.leg_params.spudcan_height
     w = -(la.z_tip_ref + q[s + 2])
     V, Hx, Hy, Mx, My = yield_surface_reaction(w, q[s] - arm * q[s + 4], q[s + 1] + arm * q[s + 3], q[s + 3],
                                                q[s + 4], hist, *model.seabed_params.yield_args())
@@ -75,7 +75,7 @@ def test_plant_reaction_includes_the_radiation_dashpot():
         "seabed.model": "yield_surface", "seabed.radiationDamping": "lysmer",
         "leg.spudcanClearance": 0.0, "sea.waveHeight": 0.0, "simulation.allowWaveOscillations": False})
     model = build_model(cfg)
-    sim = Simulation(cfg, model, RunOptions(brake=True))
+    sim = Simulation(model.for_run(cfg), RunOptions(brake=True))
     la = sim.P.legs[0]
     ys = model.seabed_params.yield_surface
     assert la.ycv == ys.c_v > 0.0

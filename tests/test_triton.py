@@ -70,7 +70,7 @@ def test_static_hanging_leg_stays_still(model, integrator):
     integrator tolerance), 1e-7 m on the hull and the spudcan."""
     duration = 20.0 if integrator == "fast" else 0.5
     cfg = _cfg(sea__waveHeight=0, control__samplingFrequency=100)
-    sim = triton.Simulation(cfg, model, plant.RunOptions(integrator=integrator, brake=True))
+    sim = triton.Simulation(model.for_run(cfg), plant.RunOptions(integrator=integrator, brake=True))
     t, d = _collect(sim, duration)
     W = model.hanging.weight
     F = d["pinion_force"].reshape(len(t), -1)
@@ -92,7 +92,7 @@ def _energy_run(model, integrator, duration, damping, rtol="1e-9"):
                      "jacking.gearboxDampingRatio": z, "guides.dampingRatio": z})
     cfg = load_config("config.ini", over)
     m = build_model(cfg, bem_cache_dir=".cache/bem") if not damping else model
-    sim = triton.Simulation(cfg, m, plant.RunOptions(integrator=integrator, brake=True, radiation_damping=damping))
+    sim = triton.Simulation(m.for_run(cfg), plant.RunOptions(integrator=integrator, brake=True, radiation_damping=damping))
     e0 = plant.mechanical_energy(sim.y0, sim.model, sim.basis, sim.P)
     y_end = sim.run(duration, lambda t, o: None)
     e1 = plant.mechanical_energy(y_end, sim.model, sim.basis, sim.P)
@@ -128,13 +128,13 @@ def test_fast_path_matches_rk45_reference_vhz(model):
     machine torque 0.1 % of its peak; rotor speed 0.01 rad/s."""
     base = {"control.law": "vhz_closed", "control.samplingFrequency": "2000", "output.rate": "50"}
     cfg = load_config("config.ini", base)
-    ref_t, ref = _collect(triton.Simulation(cfg, model, plant.RunOptions(integrator="rk45")), 1.0)
+    ref_t, ref = _collect(triton.Simulation(model.for_run(cfg), plant.RunOptions(integrator="rk45")), 1.0)
     heave_r = ref["hull_translation"][:, 2]
     chord_range = np.ptp(ref["chord_axial_force"])
     tau_peak = np.max(np.abs(ref["machine_torque"]))
     for cutoff, chord_tol in ((0.0, 1e-4), (200.0, 0.02), (400.0, 1e-3)):
         c = load_config("config.ini", {**base, "simulation.modalCutoffFrequency": str(cutoff)})
-        fast_t, fast = _collect(triton.Simulation(c, model, plant.RunOptions(integrator="fast")), 1.0 if cutoff else 0.2)
+        fast_t, fast = _collect(triton.Simulation(model.for_run(c), plant.RunOptions(integrator="fast")), 1.0 if cutoff else 0.2)
         n = len(fast_t)
         assert np.allclose(ref_t[:n], fast_t)
         heave_f = fast["hull_translation"][:, 2]
@@ -149,8 +149,8 @@ def test_fast_path_matches_rk45_reference_dtc(model):
     hysteresis decisions diverge, so compare means: torque within 5 % of the hanging
     torque, pinion forces within 0.5 % of W/18, rotor speed within 0.05 rad/s."""
     cfg = _cfg(control__law="dtc", output__rate=100)
-    ref_t, ref = _collect(triton.Simulation(cfg, model, plant.RunOptions(integrator="rk45")), 0.1)
-    fast_t, fast = _collect(triton.Simulation(cfg, model, plant.RunOptions(integrator="fast")), 0.1)
+    ref_t, ref = _collect(triton.Simulation(model.for_run(cfg), plant.RunOptions(integrator="rk45")), 0.1)
+    fast_t, fast = _collect(triton.Simulation(model.for_run(cfg), plant.RunOptions(integrator="fast")), 0.1)
     tau_h = abs(model.hanging.tau_machine[0])
     assert abs(np.mean(fast["machine_torque"]) - np.mean(ref["machine_torque"])) < 0.05 * tau_h
     F = model.hanging.F_pinion
@@ -164,7 +164,7 @@ def test_machine_torque_enters_the_mechanics_only_through_the_rotors_linearly(mo
     run with waves and the leg moving, the carried derivative equals `mechanics_rhs` at the
     other torque to round-off (1e-12 of the largest entry)."""
     cfg = _cfg(control__law="vhz_closed", control__samplingFrequency=2000)
-    sim = triton.Simulation(cfg, model, plant.RunOptions(integrator="fast"))
+    sim = triton.Simulation(model.for_run(cfg), plant.RunOptions(integrator="fast"))
     y = sim.run(0.05, lambda t, o: None)[:sim.layout.n_mech].copy()
     rng = np.random.default_rng(3)
     tau_1, tau_2 = rng.normal(3000.0, 500.0, 18), rng.normal(-2000.0, 800.0, 18)
@@ -220,7 +220,7 @@ def test_observed_rows_follow_the_contacts(model):
     been lowered 12 m (rigidly, contacts 12 m further up the chords) the observed set
     moves with it and the right-hand side equals the one that observes every chord node."""
     cfg = _cfg(sea__waveHeight=0, control__samplingFrequency=100)
-    sim = triton.Simulation(cfg, model, plant.RunOptions(integrator="fast", brake=True))
+    sim = triton.Simulation(model.for_run(cfg), plant.RunOptions(integrator="fast", brake=True))
     P_all = sim.P._replace(legs=(sim.P.legs[0]._replace(**{k: v for k, v in zip(
         ("obs_dof", "T_obs", "T_obs_t", "spud_obs"),
         _all_rows(sim))}),))
@@ -252,7 +252,7 @@ def test_full_rate_window_writes_every_controller_sample(model):
     """Output at the output rate, and at every controller sample inside a full-rate window."""
     cfg = _cfg(control__law="vhz_closed", control__samplingFrequency=2000, output__rate=20,
                output__fullRateWindows="0.1-0.11")
-    t, _ = _collect(triton.Simulation(cfg, model, plant.RunOptions(integrator="fast")), 0.2)
+    t, _ = _collect(triton.Simulation(model.for_run(cfg), plant.RunOptions(integrator="fast")), 0.2)
     dt = np.diff(t)
     inside = (t[1:] > 0.1 + 1e-9) & (t[1:] <= 0.11 + 1e-9)
     assert np.allclose(dt[inside], 1 / 2000)
@@ -284,7 +284,7 @@ def test_two_identical_legs_give_each_its_own_equations_and_the_hull_both_loads(
 
     cfg = _cfg(control__law="vhz_closed", control__samplingFrequency=2000, hull__hydrodynamics="frequency")
     model = build_model(cfg, bem_cache_dir=".cache/bem")
-    sim = triton.Simulation(cfg, model, plant.RunOptions(integrator="fast"))
+    sim = triton.Simulation(model.for_run(cfg), plant.RunOptions(integrator="fast"))
     lay1, P1 = sim.layout, sim.P
     n_x, n_p = lay1.n_x[0], lay1.n_p[0]
     lay2 = plant.StateLayout((n_x, n_x), (n_p, n_p))
@@ -315,3 +315,29 @@ def test_two_identical_legs_give_each_its_own_equations_and_the_hull_both_loads(
     f = hull.hull_excitation_at(0.3, h.f_re, h.f_im, h.amplitude, h.omega, h.alpha, h.ramp) + 2 * f_leg + h.f_static
     a_hull = h.m_inv @ (f - h.c_h @ y1[b1["hull_v"]] - h.k_h @ y1[b1["hull_q"]])
     assert np.allclose(d2[lay2.blocks["hull_v"]], a_hull, rtol=1e-10, atol=1e-12 * np.max(np.abs(a_hull)))
+
+
+def test_the_model_carries_the_run_and_for_run_shares_the_static_part(model):
+    """`Simulation(model)` takes its config from the model.  `Model.for_run` of a config that
+    differs in the run's sections only (control law, wave height) shares the static part
+    (the same hull and leg objects: no new BEM or eigen-analysis) and rebuilds the run's
+    part; one that differs in a static section is refused.  The controller is designed from
+    `Model.drives`: its inertia J_eq is the rotor's plus the pinion's and the legs' mass
+    reflected through the gear, J + J_p/n_g² + (m_legs/n) r_p²/n_g² (closed form, rtol 1e-12)."""
+    with pytest.raises(TypeError, match="for_run"):
+        triton.Simulation(model.cfg, model)
+    cfg = model.cfg.with_overrides({"control.law": "vhz_closed", "control.samplingFrequency": 2000,
+                                    "sea.waveHeight": 1.0})
+    run_model = model.for_run(cfg)
+    assert run_model.cfg is cfg and run_model.hull is model.hull and run_model.K_leg is model.K_leg
+    assert run_model.control.law == "vhz_closed" and model.control.law == "dtc"
+    assert model.for_run(model.cfg) is model
+    with pytest.raises(ValueError, match="static model depends on"):
+        model.for_run(model.cfg.with_overrides({"jacking.backlash": 0.003}))
+    sim = triton.Simulation(run_model, plant.RunOptions(integrator="fast"))
+    assert type(sim.controller).__name__ == "VhzController" and sim.T_s == pytest.approx(1 / 2000)
+    d, jk = model.drives, model.cfg.jacking
+    n = 2 * 3 * jk.n_levels
+    J_eq = (d.machine.J + jk.pinion_inertia / jk.gear_ratio ** 2
+            + model.m_leg / n * jk.pitch_radius ** 2 / jk.gear_ratio ** 2)
+    assert d.n_machines == n and sim.controller.design.J_eq == pytest.approx(J_eq, rel=1e-12)

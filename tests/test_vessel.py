@@ -93,7 +93,7 @@ def test_four_identical_legs_share_the_load_and_the_hull_floats_level(four_leg_m
     cfg, model = four_leg_model
     assert model.n_legs == 4
     np.testing.assert_allclose([lg.axis_xy for lg in model.legs], [[35, 12], [35, -12], [-35, 12], [-35, -12]])
-    sim = Simulation(cfg.with_overrides({"simulation.duration": 0.02}), model)
+    sim = Simulation(model.for_run(cfg.with_overrides({"simulation.duration": 0.02})))
     loads0 = np.array([np.sum(leg_interface_at(sim.y0, sim.layout, sim.P, k)[2]) for k in range(4)])
     np.testing.assert_allclose(loads0, loads0[0], rtol=1e-9)
     h = model.hull
@@ -119,7 +119,7 @@ def test_a_hull_moment_gives_non_opposing_leg_loads_as_the_frame_calculation(fou
     cfg, _ = four_leg_model
     cfg = cfg.with_overrides({"leg.spudcanClearance": 0.0, "seabed.model": "memory", "seabed.origin": "global"})
     model = build_model(cfg)
-    sim = Simulation(cfg, model, RunOptions(brake=True))
+    sim = Simulation(model.for_run(cfg), RunOptions(brake=True))
     pre = static_equilibrium(sim, [0, 0, -150e6, 0, 0, 0])
     np.testing.assert_allclose(pre.seabed_force[:, 2], pre.seabed_force[0, 2], rtol=1e-8)
     work_load = np.array([0, 0, -60e6, 0, 0, 0.0])

@@ -651,13 +651,13 @@ def _pchip_coefficients(x, y):
 
 def trapped_water_mass(leg_params, rho: float) -> float:
     """Water inside a flooded spudcan [kg]: ρ (π r² h − m_s/ρ_steel)."""
-    v = math.pi * leg_params.r_spudcan ** 2 * leg_params.h_spudcan - leg_params.m_spudcan / leg_params.rho
+    v = math.pi * leg_params.spudcan_radius ** 2 * leg_params.spudcan_height - leg_params.spudcan_mass / leg_params.rho
     return max(rho * v, 0.0)
 
 
 def spudcan_hydro(leg_params, hp: LegHydroParameters) -> SpudcanHydro:
     """Added masses of the spudcan (module docstring), scaled from the tables by ρ r³, ρ r⁵."""
-    r, h, rho = leg_params.r_spudcan, leg_params.h_spudcan, hp.rho
+    r, h, rho = leg_params.spudcan_radius, leg_params.spudcan_height, hp.rho
     scale = np.array([rho * r ** 3, rho * r ** 3, rho * r ** 5])  # heave, surge, roll
     far = spudcan_far_field_coefficients(0.5 * h / r) * scale
     table = SPUDCAN_SEABED_TABLE

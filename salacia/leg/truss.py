@@ -138,9 +138,9 @@ class LegParameters:
     h_bay: float = 5.0
     b_bay: float = 9.0
     chord_subdivisions: int = 1
-    r_spudcan: float = 8.0
-    h_spudcan: float = 2.5
-    m_spudcan: float = 3.0e5
+    spudcan_radius: float = 8.0
+    spudcan_height: float = 2.5
+    spudcan_mass: float = 3.0e5
     spudcan_clearance: float = 1.4
     E: float = 210e9
     nu: float = 0.3
@@ -161,7 +161,7 @@ class LegParameters:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"LegParameters.{name} = {value!r}: allowed (0, inf)")
 
-        for name in ("h_bay", "b_bay", "r_spudcan", "h_spudcan", "m_spudcan", "E", "rho",
+        for name in ("h_bay", "b_bay", "spudcan_radius", "spudcan_height", "spudcan_mass", "E", "rho",
                      "r_chord_outer", "r_brace_outer", "link_stiffness_factor"):
             positive(name)
         if not (isinstance(self.n_bay, int) and self.n_bay >= 1):
@@ -203,7 +203,7 @@ class LegParameters:
         return cls(
             n_bay=leg.n_bay, h_bay=leg.h_bay, b_bay=leg.b_bay,
             chord_subdivisions=leg.chord_subdivisions,
-            r_spudcan=leg.spudcan_radius, h_spudcan=leg.spudcan_height, m_spudcan=leg.spudcan_mass,
+            spudcan_radius=leg.spudcan_radius, spudcan_height=leg.spudcan_height, spudcan_mass=leg.spudcan_mass,
             spudcan_clearance=leg.spudcan_clearance,
             E=leg.youngs_modulus, nu=leg.poisson_ratio, rho=leg.density,
             r_chord_outer=leg.chord_outer_radius, r_chord_inner=leg.chord_inner_radius,
@@ -285,7 +285,7 @@ def default_z_chord_bottom(params: LegParameters) -> float:
 
     The spudcan node sits at h/2 + Δz (eq. 5.4); the chords stand on top of the spudcan.
     """
-    return params.spudcan_clearance + params.h_spudcan
+    return params.spudcan_clearance + params.spudcan_height
 
 
 def build_leg_geometry(params: LegParameters, z_chord_bottom: float | None = None) -> LegGeometry:
@@ -311,7 +311,7 @@ def build_leg_geometry(params: LegParameters, z_chord_bottom: float | None = Non
     nodes_chord[:, :, 0] = xy[None, :, 0]
     nodes_chord[:, :, 1] = xy[None, :, 1]
     nodes_chord[:, :, 2] = z[:, None]
-    spudcan = np.array([[0.0, 0.0, z_chord_bottom - 0.5 * params.h_spudcan]])
+    spudcan = np.array([[0.0, 0.0, z_chord_bottom - 0.5 * params.spudcan_height]])
     nodes = np.vstack([nodes_chord.reshape(-1, 3), spudcan])
     spudcan_node = 3 * n_cn
     chord_nodes = 3 * j[None, :] + np.arange(3)[:, None]                  # (3, n_cn)
@@ -339,7 +339,7 @@ def build_leg_geometry(params: LegParameters, z_chord_bottom: float | None = Non
         node_chord=node_chord, node_level=node_level, spudcan_node=int(spudcan_node),
         chord_nodes=chord_nodes, level_nodes=level_nodes,
         z_levels=z_chord_bottom + params.h_bay * np.arange(n_bay + 1),
-        z_chord_bottom=z_chord_bottom, z_spudcan_tip=z_chord_bottom - params.h_spudcan,
+        z_chord_bottom=z_chord_bottom, z_spudcan_tip=z_chord_bottom - params.spudcan_height,
         chord_radius=radius)
 
 
@@ -628,7 +628,7 @@ def spudcan_mass_matrix(params: LegParameters) -> np.ndarray:
 
     m on the translations, I_xx = I_yy = m(3r² + h²)/12, I_zz = m r²/2 about its centroid.
     """
-    m, r, h = params.m_spudcan, params.r_spudcan, params.h_spudcan
+    m, r, h = params.spudcan_mass, params.spudcan_radius, params.spudcan_height
     i_xx = m * (3.0 * r * r + h * h) / 12.0
     return np.diag([m, m, m, i_xx, i_xx, 0.5 * m * r * r])
 
@@ -739,7 +739,7 @@ def leg_mass(params: LegParameters) -> float:
     """
     geometry = build_leg_geometry(params, 0.0)
     s = element_sections(params, geometry)
-    return float(np.sum(s.rho * s.A * geometry.element_length)) + params.m_spudcan
+    return float(np.sum(s.rho * s.A * geometry.element_length)) + params.spudcan_mass
 
 
 def buoyancy_load(params: LegParameters, geometry: LegGeometry, z_waterline: float,
@@ -751,7 +751,7 @@ def buoyancy_load(params: LegParameters, geometry: LegGeometry, z_waterline: flo
     ``z_waterline`` [m] (clipped there) carries an upward load ρ_w g V per metre, mapped
     to its two nodes with linear shape functions (the thesis' load mapping, 2.16,
     linear method).  The spudcan is taken as free-flooding in both modes: its steel
-    volume m_spudcan/ρ_steel acts at its node (below the waterline).  ``none``: zeros.
+    volume spudcan_mass/ρ_steel acts at its node (below the waterline).  ``none``: zeros.
     Total: ρ_w g V_submerged (Archimedes).
     """
     f = np.zeros(geometry.n_dof)
@@ -779,7 +779,7 @@ def buoyancy_load(params: LegParameters, geometry: LegGeometry, z_waterline: flo
     np.add.at(f, N_DOF_NODE * geometry.elements[:, 0] + 2, f1)
     np.add.at(f, N_DOF_NODE * geometry.elements[:, 1] + 2, f2)
     if geometry.nodes[geometry.spudcan_node, 2] < z_waterline:
-        f[N_DOF_NODE * geometry.spudcan_node + 2] += rho_w * g * params.m_spudcan / params.rho
+        f[N_DOF_NODE * geometry.spudcan_node + 2] += rho_w * g * params.spudcan_mass / params.rho
     return f
 
 

@@ -359,7 +359,7 @@ def _leg_parameters(run: Run) -> leg.LegParameters:
     d = leg.LegParameters()
     return leg.LegParameters(
         n_bay=int(run.value("leg", "nBay", d.n_bay)), h_bay=run.value("leg", "hBay", d.h_bay),
-        b_bay=run.value("leg", "bBay", d.b_bay), m_spudcan=run.value("leg", "spudcanMass", d.m_spudcan),
+        b_bay=run.value("leg", "bBay", d.b_bay), spudcan_mass=run.value("leg", "spudcanMass", d.spudcan_mass),
         rho=run.value("leg", "density", d.rho),
         r_chord_outer=run.value("leg", "chordOuterRadius", d.r_chord_outer),
         r_chord_inner=run.value("leg", "chordInnerRadius", d.r_chord_inner),

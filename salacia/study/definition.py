@@ -235,14 +235,13 @@ def pinion_drive_capacity(cfg) -> tuple[float, str]:
     torque, so the drive's limit governs.
     """
     from salacia.drives.control.controllers import ControlParameters, design_controller
-    from salacia.drives.machine import DataSheet, MachineParameters
+    from salacia.drives.machine import DataSheet
+    from salacia.geometrybuilder import drive_plant
 
     m, jk, ctl = cfg.machine, cfg.jacking, cfg.control
     try:
         t_rated = DataSheet.from_config(m).rated_torque
-        n_machines = 2 * 3 * jk.n_levels * cfg.n_legs
-        design = design_controller(ControlParameters.from_config(cfg), MachineParameters.from_config(cfg), cfg,
-                                   n_machines, jk.gear_ratio, jk.pitch_radius)
+        design = design_controller(ControlParameters.from_config(cfg), drive_plant(cfg))
     except (ValueError, ArithmeticError) as exc:
         raise StudyError(f"[criteria] peak_pinion_force_N = default: the drive's torque limit cannot be "
                          f"derived from [machine] / [control]: {_one_line(exc)}") from None

@@ -132,6 +132,7 @@ __all__ = [
     "SetpointRamp",
     "ControlParameters",
     "ControllerDesign",
+    "DrivePlant",
     "MachineArrays",
     "Measurement",
     "Command",
@@ -216,6 +217,10 @@ class ControlParameters:
         ``sinusoidal`` or ``pwm`` (sets the V/Hz amplitude limit; the PWM itself is the
         inverter's).
     setpoint : SetpointRamp
+    levelling_gain : float
+        Gain of the levelling loop on the legs' speed setpoints [1/s] (0: off).
+    levelling_filter_time : float
+        Time constant of its first-order inclinometer filter [s] (0: unfiltered).
     """
 
     law: str = "dtc"
@@ -234,6 +239,8 @@ class ControlParameters:
     flux_estimator_crossover: float = 2.0
     modulation: str = "sinusoidal"
     setpoint: SetpointRamp = SetpointRamp(0.01, 5.0)
+    levelling_gain: float = 0.0
+    levelling_filter_time: float = 0.0
 
     def __post_init__(self):
         if self.law not in LAWS:
@@ -253,7 +260,7 @@ class ControlParameters:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{name} = {value!r}: must be in (0, inf)")
-        for name in ("speed_kp", "speed_ki", "boost_ratio"):
+        for name in ("speed_kp", "speed_ki", "boost_ratio", "levelling_gain", "levelling_filter_time"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} = {value!r}: must be in [0, inf)")
@@ -277,7 +284,70 @@ class ControlParameters:
                    current_limit_ratio=float(c.current_limit_ratio),
                    speed_bandwidth=float(c.speed_bandwidth),
                    flux_estimator_crossover=float(c.flux_estimator_crossover),
-                   modulation=cfg.inverter.modulation, setpoint=SetpointRamp.from_config(cfg))
+                   modulation=cfg.inverter.modulation, setpoint=SetpointRamp.from_config(cfg),
+                   levelling_gain=float(c.levelling_gain), levelling_filter_time=float(c.levelling_filter_time))
+
+
+@dataclass(frozen=True)
+class DrivePlant:
+    """What the controller drives and is tuned for (SI units); `salacia.geometrybuilder`
+    builds it from the model (`salacia.geometrybuilder.drive_plant`).
+
+    Attributes
+    ----------
+    machine : salacia.drives.machine.MachineParameters
+        The machines' (and the controller's) equivalent circuit.
+    sheet : salacia.drives.machine.DataSheet
+        Their data sheet: the rated point the limits and the flux reference refer to.
+    n_chords, n_levels : int
+        Pinion array of the vessel (n_chords, n_levels, 2): n_machines = 2 n_chords n_levels.
+    gear_ratio : float
+        n_g [-].
+    r_pinion : float
+        Pinion pitch radius r_p [m].
+    J_pinion : float
+        Pinion (and output stage) inertia [kg m²].
+    m_legs : float
+        Steel mass of the vessel's legs, shared by its pinions [kg].
+    leg_xy : tuple of (x, y)
+        The legs' axes on the hull [m]: the legs the chords belong to (``n_chords / n_legs``
+        each) and the levelling loop's lever arms.
+    """
+
+    machine: object
+    sheet: object
+    n_chords: int
+    n_levels: int
+    gear_ratio: float
+    r_pinion: float
+    J_pinion: float
+    m_legs: float
+    leg_xy: tuple = ((0.0, 0.0),)
+
+    def __post_init__(self):
+        for name in ("gear_ratio", "r_pinion"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} = {value!r}: must be in (0, inf)")
+        for name in ("J_pinion", "m_legs"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} = {value!r}: must be in [0, inf)")
+        if self.n_chords < 1 or self.n_levels < 1 or self.n_chords % len(self.leg_xy):
+            raise ValueError(f"n_chords = {self.n_chords}, n_levels = {self.n_levels} for {len(self.leg_xy)} "
+                             f"leg(s): need >= 1 of each and the same number of chords on every leg")
+
+    @property
+    def n_machines(self) -> int:
+        return 2 * int(self.n_chords) * int(self.n_levels)
+
+    @property
+    def J_eq(self) -> float:
+        """Inertia seen by one machine [kg m²]: its rotor, and the pinion and its share of the
+        legs' mass reflected through the gear, J + J_p/n_g² + (m_legs/n) r_p²/n_g²."""
+        ng = self.gear_ratio
+        return (float(self.machine.J) + self.J_pinion / ng ** 2
+                + self.m_legs / self.n_machines * self.r_pinion ** 2 / ng ** 2)
 
 
 @dataclass(frozen=True)
@@ -947,44 +1017,35 @@ class DtcController(_Controller):
 # =========================================================================== factory
 
 
-def design_controller(params: ControlParameters, machine_params, cfg, n_machines: int, gear_ratio: float,
-                      r_pinion: float) -> ControllerDesign:
-    """Derived quantities: rated point, flux reference, bands, limits, tuned gains, slip clamp.
-
-    ``cfg`` supplies the data sheet (``[machine]``: rated power, voltage, speed, frequency)
-    and the drivetrain inertias (``[jacking]``, `salacia.leg.truss.leg_mass`) for J_eq.
-    """
-    from salacia.leg.truss import LegParameters, leg_mass
+def design_controller(params: ControlParameters, plant: DrivePlant) -> ControllerDesign:
+    """Derived quantities: rated point, flux reference, bands, limits, tuned gains, slip clamp,
+    from the control parameters and the plant's data sheet, circuit and inertias."""
     from salacia.drives.machine import breakdown
 
-    for name, value in (("gear_ratio", gear_ratio), ("r_pinion", r_pinion)):
-        if not (math.isfinite(value) and value > 0.0):
-            raise ValueError(f"{name} = {value!r}: must be in (0, inf)")
-    mc = cfg.machine
-    pp = 0.5 * mc.poles
-    omega_e_n = 2.0 * math.pi * mc.rated_frequency
-    omega_m_n = mc.rated_speed * 2.0 * math.pi / 60.0
-    tau_n = mc.rated_power / omega_m_n
-    u_n = _SQRT2_3 * mc.rated_voltage
+    sheet, machine_params = plant.sheet, plant.machine
+    gear_ratio, r_pinion = plant.gear_ratio, plant.r_pinion
+    pp = 0.5 * sheet.poles
+    omega_e_n = 2.0 * math.pi * sheet.rated_frequency
+    omega_m_n = sheet.rated_speed_rpm * 2.0 * math.pi / 60.0
+    tau_n = sheet.rated_power / omega_m_n
+    u_n = _SQRT2_3 * sheet.rated_voltage
     ma1 = MachineArrays.from_parameters(machine_params, 1)
     # rated stator flux: equivalent circuit at rated voltage, frequency and slip
     w_sl_n = np.array([omega_e_n - pp * omega_m_n])
     lam_s_n = abs(_phasors(np.array([u_n + 0j]), np.array([omega_e_n]), w_sl_n, ma1)[2][0])
     # small-slip torque constant ∂τ/∂ω_sl at rated voltage and frequency
-    s_max, _ = breakdown(machine_params, mc.rated_voltage, mc.rated_frequency)
+    s_max, _ = breakdown(machine_params, sheet.rated_voltage, sheet.rated_frequency)
     delta = 1e-4 * s_max * omega_e_n
     K_slip = float(_phasors(np.array([u_n + 0j]), np.array([omega_e_n]), np.array([delta]), ma1)[4][0]) / delta
     # inertia seen per machine (rotor + pinion and leg reflected through the gearbox)
-    J_eq = (float(machine_params.J) + cfg.jacking.pinion_inertia / gear_ratio ** 2
-            + getattr(cfg, "n_legs", 1) * leg_mass(LegParameters.from_config(cfg)) / n_machines * r_pinion ** 2
-            / gear_ratio ** 2)
+    J_eq = plant.J_eq
     alpha = 2.0 * math.pi * params.speed_bandwidth
     k_p = params.speed_kp if params.speed_kp > 0.0 else 2.0 * alpha * J_eq
     k_i = params.speed_ki if params.speed_ki > 0.0 else alpha ** 2 * J_eq
     lam_ref = params.flux_reference_ratio * lam_s_n
     # current limit: DTC holds λ_ref, so the current follows the torque at any speed (locked
     # rotor too); the torque and slip at the limit bound the torque limit and the slip clamp
-    i_limit = params.current_limit_ratio * math.sqrt(2.0) * mc.rated_current
+    i_limit = params.current_limit_ratio * math.sqrt(2.0) * sheet.rated_current
     w_sl_i = current_limited_slip(i_limit, lam_ref, ma1)
     tau_i = float(flux_held_steady_state(lam_ref, w_sl_i, ma1)[1][0])
     w_sl_i_vhz = current_limited_slip(i_limit, lam_s_n, ma1)
@@ -1005,46 +1066,30 @@ def _inverter_tables():
     return active_state, zero_low, zero_high, np.ascontiguousarray(unit), np.ascontiguousarray(bits)
 
 
-def build_controller(cfg, machine_params, n_chords: int, n_levels: int, gear_ratio: float, r_pinion: float,
-                     params: ControlParameters | None = None, leg_xy=None):
-    """The controller of the vessel's machines from the config.
+def build_controller(params: ControlParameters, plant: DrivePlant):
+    """The controller of the vessel's machines.
 
     Parameters
     ----------
-    cfg : salacia.config.Config
-    machine_params : salacia.drives.machine.MachineParameters
-        The machines' (and the controller's) equivalent circuit.
-    n_chords, n_levels : int
-        Pinion array (n_chords, n_levels, 2): n_machines = 2 n_chords n_levels.
-    gear_ratio : float
-        n_g [-].
-    r_pinion : float
-        Pinion pitch radius [m].
-    params : ControlParameters, optional
-        Overrides ``ControlParameters.from_config(cfg)`` (tests, sweeps).
-    leg_xy : (n_legs, 2) array, optional
-        The legs' axes on the hull [m] (default ``[vessel] legX, legY``): the legs the
-        chords belong to (``n_chords / n_legs`` each) and the levelling loop's lever arms.
+    params : ControlParameters
+        The law, strategy, gains, limits and setpoint (``[control]``).
+    plant : DrivePlant
+        The machines, the drivetrain and the legs it drives.
 
     Returns
     -------
     VhzController or DtcController
     """
-    params = params if params is not None else ControlParameters.from_config(cfg)
-    n_machines = 2 * int(n_chords) * int(n_levels)
-    design = design_controller(params, machine_params, cfg, n_machines, gear_ratio, r_pinion)
-    machines = MachineArrays.from_parameters(machine_params, n_machines)
+    n_chords, n_levels, n_machines = int(plant.n_chords), int(plant.n_levels), plant.n_machines
+    design = design_controller(params, plant)
+    machines = MachineArrays.from_parameters(plant.machine, n_machines)
     tables = _inverter_tables()
     cls = DtcController if params.law == "dtc" else VhzController
-    if leg_xy is None:
-        vs = getattr(cfg, "vessel", None)
-        leg_xy = np.column_stack((vs.leg_x, vs.leg_y)) if vs is not None else np.zeros((1, 2))
-    leg_xy = np.ascontiguousarray(np.asarray(leg_xy, dtype=float).reshape(-1, 2))
-    gain = float(getattr(cfg.control, "levelling_gain", 0.0))
+    leg_xy = np.ascontiguousarray(np.asarray(plant.leg_xy, dtype=float).reshape(-1, 2))
     machine_leg = np.arange(n_machines, dtype=np.int64) // (n_machines // leg_xy.shape[0])
-    tau_f = float(getattr(cfg.control, "levelling_filter_time", 0.0))
+    tau_f = params.levelling_filter_time
     alpha = 1.0 - math.exp(-params.T_s / tau_f) if tau_f > 0.0 else 1.0
-    levelling = LevellingArgs(gain, leg_xy, machine_leg, alpha, np.zeros(2))
+    levelling = LevellingArgs(params.levelling_gain, leg_xy, machine_leg, alpha, np.zeros(2))
     ctl = cls(params, design, machines, n_chords, n_levels, tables, levelling)
     logger.info("controller %s/%s at %.0f Hz: k_p %.4g N m s/rad, k_i %.4g N m/rad, lambda* %.4g Wb",
                 params.law, params.strategy, params.f_s, design.k_p, design.k_i, design.lambda_ref)
