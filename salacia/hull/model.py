@@ -818,7 +818,7 @@ def box_hydrodynamics(length, width, draught, water_depth, omega, heading_deg, r
         Lid for irregular frequencies: "auto" adds one at Capytaine's
         ``lowest_lid_position`` for `LID_FREQUENCY_MARGIN` x max(omega) when max(omega)
         > 0.8 x the first irregular frequency.
-    cache_dir : path, optional
+    cache_dir : str or os.PathLike, optional
         Folder of cached results (netCDF); None: no cache.
     workers : int, optional
         Processes that solve a sweep's frequencies (`bem_worker_count`): default (None) or
@@ -1453,7 +1453,7 @@ def build_hull_model(cfg, m_leg, cog_z=None, cache_dir=None):
     cog_z : float, optional
         Rotation centre / centre of gravity above the keel [m]; default h/2, the
         hull centroid (the thesis' node).  Any other value moves the hull node.
-    cache_dir : path, optional
+    cache_dir : str or os.PathLike, optional
         BEM cache folder; default ``cfg.hull.bem_cache_dir`` (relative to the
         working directory).
     """
