@@ -388,6 +388,8 @@ def _static_data(sim):
         "leg_position": (("leg", "direction"), np.array([lg.axis_xy for lg in m.legs]), "m",
                          "leg axis (x, y) on the hull from its centroid"),
         "detail_leg": ((), np.array(sim.ctx.k), "1", "the leg the node, element, pinion and machine series describe"),
+        "hull_reference_position": (("xyz",), np.array([0.0, 0.0, float(m.hull.z_hull)]), "m",
+                                    "hull centroid at rest, the origin of hull_displacement (eq. 5.2)"),
     }
 
 

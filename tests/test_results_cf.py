@@ -189,6 +189,13 @@ def test_compliance_checker_finds_no_error_in_a_solver_run(tmp_path, sea):
     _assert_cf_checker_passes(tmp_path / "cf" / "results.nc")
     with results.open_results(tmp_path / "cf" / "results.nc") as ds:
         check_cf(ds.load())
+        # the hull's rest position is the model's (post reads it, never re-derives it)
+        from salacia.hull.model import z_hull
+        from salacia.leg.truss import LegParameters, leg_mass
+        h = cfg.hull
+        expected = z_hull(cfg.sea.water_depth, h.height, h.mass, leg_mass(LegParameters.from_config(cfg)),
+                          cfg.sea.water_density, h.length, h.width)
+        np.testing.assert_allclose(ds["hull_reference_position"].values, [0.0, 0.0, expected], rtol=1e-12)
 
 
 def test_compliance_checker_finds_no_error_in_the_synthetic_run(tmp_path):

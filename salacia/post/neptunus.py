@@ -370,9 +370,9 @@ def _leg_parameters(run: Run) -> leg.LegParameters:
 def hull_reference_height(run: Run) -> float:
     """z of the hull centroid at rest, ``z_hull`` (eq. 5.2), in m.
 
-    From ``hull_reference_position`` (xyz) or ``attrs["z_hull"]`` when the results hold
-    them; otherwise from the config as run as the model has it: `salacia.hull.model.z_hull` of
-    the hull carrying `salacia.leg.truss.leg_mass`.
+    From ``hull_reference_position`` (xyz; `salacia.runner` writes it) or ``attrs["z_hull"]``
+    when the results hold them; for runs written before either, from the config as run as the
+    model has it: `salacia.hull.model.z_hull` of the hull carrying `salacia.leg.truss.leg_mass`.
     """
     ds = run.ds
     if "hull_reference_position" in ds.variables:
