@@ -100,7 +100,7 @@ def main(argv=None) -> int:
         print("t {:6.1f} s  wall {:6.1f} s  {:5.2f} sim s/wall s  steps/ms {:5.2f}  rejected/ms {:5.2f}  "
               "electrics {:5.1f} s  mechanics {:5.1f} s  rho {:8.0f} 1/s  3.3/rho {:5.3f} ms  in {}".format(*row),
               flush=True)
-        last.update(t=t, wall=now, prof=prof.copy())
+        last.update(t=t, prof=prof.copy())
         last["wall"] = time.perf_counter()  # the stiffness analysis is not the run's time
 
     sim.run(args.duration, on_output)

@@ -127,8 +127,9 @@ class Model(LegInstance):
     dc_link : `salacia.drives.dclink.DcLinkParameters` of the shared bus (``[inverter]
         dcLink = chopper``; None: an ideal bus).
 
-    The static part depends on `static_model_inputs` of ``cfg`` alone; `for_run` gives the
-    model of a config that differs only in the rest (the run's part is rebuilt).
+    The static part (with ``drives``) depends on `static_model_inputs` of ``cfg`` alone;
+    `for_run` gives the model of a config that differs only in the rest (``control`` and
+    ``dc_link`` are rebuilt).
     """
 
     cfg: Config
@@ -144,16 +145,16 @@ class Model(LegInstance):
 
     def for_run(self, cfg: Config) -> "Model":
         """This model for a run of ``cfg``: the static part shared (no new BEM or
-        eigen-analysis), the run's part (`run_parts`) built from ``cfg``.  ``cfg`` may differ
-        from the model's own config only outside `static_model_inputs` (wave height and
-        phase, the run's settings, ``[control]``, ``[inverter]``, ``[output]``); ValueError
-        otherwise."""
+        eigen-analysis; the same ``drives``), the run's part (`run_parts`) built from ``cfg``.
+        ``cfg`` may differ from the model's own config only outside `static_model_inputs`
+        (wave height and phase, the run's settings, ``[control]``, ``[inverter]``,
+        ``[output]``, the detailed leg); ValueError otherwise."""
         if cfg is self.cfg:
             return self
         if static_model_inputs(cfg) != static_model_inputs(self.cfg):
             raise ValueError("the model was built from a config that differs from the run's in a "
                              "section the static model depends on; build the model from this config")
-        return replace(self, cfg=cfg, **run_parts(cfg))
+        return replace(self, cfg=cfg, **run_parts(cfg, self.drives))
 
     @cached_property
     def legs(self) -> tuple[LegInstance, ...]:
@@ -431,16 +432,17 @@ def build_model(cfg: Config, bem_cache_dir=None) -> Model:
                       descriptions=modes_all.descriptions[:N_REPORTED_MODES],
                       kinds=modes_all.kinds[:N_REPORTED_MODES])
     own = {f: getattr(l0, f) for f in LegInstance.__dataclass_fields__}
+    drives = drive_plant(cfg)
     return Model(cfg=cfg, a0=a0, a1=a1, hull=hull, modes=modes, machine=machine,
-                 leg_instances=legs if len(legs) > 1 else (), **run_parts(cfg), **own)
+                 leg_instances=legs if len(legs) > 1 else (), drives=drives, **run_parts(cfg, drives), **own)
 
 
 def static_model_inputs(cfg: Config):
     """The part of a config the static model depends on (not the wave height/phase/ramp,
-    the run, output, control and inverter settings)."""
+    the run, output, control and inverter settings, nor the leg the results detail)."""
     sim = cfg.simulation
     return (cfg.leg, cfg.jacking, cfg.guides, cfg.seabed, cfg.machine, cfg.hull,
-            replace(cfg.sea, wave_height=0.0, wave_phase=0.0),
+            replace(cfg.sea, wave_height=0.0, wave_phase=0.0), replace(cfg.vessel, detail_leg=0),
             (sim.use_consistent_mass_method, sim.allow_rotary_inertia, sim.allow_shear,
              sim.structural_damping_ratio))
 
@@ -458,14 +460,14 @@ def drive_plant(cfg: Config) -> DrivePlant:
                       leg_xy=tuple((float(x), float(y)) for x, y in zip(cfg.vessel.leg_x, cfg.vessel.leg_y)))
 
 
-def run_parts(cfg: Config) -> dict:
-    """The run's part of a `Model` from ``cfg``: ``control`` (`ControlParameters`),
-    ``drives`` (`drive_plant`) and ``dc_link`` (``[inverter] dcLink = chopper``, else None)."""
-    drives = drive_plant(cfg)
+def run_parts(cfg: Config, drives: DrivePlant) -> dict:
+    """The run's part of a `Model` from ``cfg``: ``control`` (`ControlParameters`) and
+    ``dc_link`` (``[inverter] dcLink = chopper``, else None) for the machines of ``drives``
+    (the model's `drive_plant`)."""
     dc_link = (dclink.parameters_from_config(cfg.inverter, drives.n_machines, cfg.machine.rated_power,
                                              cfg.machine.efficiency)
                if cfg.inverter.dc_link == "chopper" else None)
-    return {"control": ControlParameters.from_config(cfg), "drives": drives, "dc_link": dc_link}
+    return {"control": ControlParameters.from_config(cfg), "dc_link": dc_link}
 
 
 def check_model(cfg: Config) -> None:

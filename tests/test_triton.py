@@ -334,6 +334,9 @@ def test_the_model_carries_the_run_and_for_run_shares_the_static_part(model):
     assert model.for_run(model.cfg) is model
     with pytest.raises(ValueError, match="static model depends on"):
         model.for_run(model.cfg.with_overrides({"jacking.backlash": 0.003}))
+    with pytest.raises(ValueError, match="static model depends on"):  # the legs' layout is static too
+        model.for_run(model.cfg.with_overrides({"vessel.legX": "5.0"}))
+    assert run_model.drives is model.drives  # what the controller drives is static
     sim = triton.Simulation(run_model, plant.RunOptions(integrator="fast"))
     assert type(sim.controller).__name__ == "VhzController" and sim.T_s == pytest.approx(1 / 2000)
     d, jk = model.drives, model.cfg.jacking

@@ -122,6 +122,7 @@ from salacia.drives.control.kernels import (
     vhz_amplitude,
     vhz_kernel,
 )
+from salacia.checks import check_range
 from salacia.drives.inverter import linear_modulation_index
 
 logger = logging.getLogger(__name__)
@@ -325,14 +326,10 @@ class DrivePlant:
     leg_xy: tuple = ((0.0, 0.0),)
 
     def __post_init__(self):
-        for name in ("gear_ratio", "r_pinion"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} = {value!r}: must be in (0, inf)")
-        for name in ("J_pinion", "m_legs"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} = {value!r}: must be in [0, inf)")
+        check_range("DrivePlant.gear_ratio", self.gear_ratio, 0.0, lo_open=True)
+        check_range("DrivePlant.r_pinion", self.r_pinion, 0.0, lo_open=True, unit="m")
+        check_range("DrivePlant.J_pinion", self.J_pinion, 0.0, unit="kg m^2")
+        check_range("DrivePlant.m_legs", self.m_legs, 0.0, unit="kg")
         if self.n_chords < 1 or self.n_levels < 1 or self.n_chords % len(self.leg_xy):
             raise ValueError(f"n_chords = {self.n_chords}, n_levels = {self.n_levels} for {len(self.leg_xy)} "
                              f"leg(s): need >= 1 of each and the same number of chords on every leg")
