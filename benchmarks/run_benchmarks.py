@@ -45,6 +45,11 @@ CASES = {
     "dtc-fast-4legs": ("dtc", 25000.0, "fast", "examples/four_leg_wtiv.ini"),
     # the hull's radiation memory: the default case, through the Cummins equation
     "dtc-fast-cummins": ("dtc", 25000.0, "fast", "config.ini", {"hull.hydrodynamics": "cummins", **THESIS_SEABED}),
+    # ... in an irregular sea: the workability study's first case (JONSWAP Hs 1 m, Tp 6 s,
+    # seed 1, 200 wave components in the hull's excitation)
+    "dtc-fast-jonswap": ("dtc", 25000.0, "fast", "config.ini",
+                         {"hull.hydrodynamics": "cummins", "sea.model": "jonswap", "sea.significantWaveHeight": 1.0,
+                          "sea.peakPeriod": 6.0, "sea.seed": 1, **THESIS_SEABED}),
     # ... with three draught-dependent BEM sets: 3 realisations' states
     "dtc-fast-cummins-draught": ("dtc", 25000.0, "fast", "config.ini",
                                  {"hull.hydrodynamics": "cummins", "hull.hydrostatics": "wetted_box",

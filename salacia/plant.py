@@ -3,7 +3,7 @@
 The state layout (`StateLayout`: named blocks, one part per leg instance), the leg bases
 (`leg_basis`), the plant arrays (`Plant`: plain arrays and floats in numba namedtuples)
 and the compiled right-hand side, which calls the sub-models' own kernels
-(`hull.hull_excitation_at`, `hull.hull_acceleration_kernel`, `jacking.interface_forces`,
+(`hull.hull_excitation_sets_at`, `hull.hull_acceleration_kernel`, `jacking.interface_forces`,
 `jacking.drivetrain_torques`, `jacking.drivetrain_accelerations`, `seabed.seabed_reaction`,
 `machine.machine_rhs`) — no equation is written here a second time.  Also the initial
 state and the mechanical energy.  `salacia.triton` integrates it.
@@ -40,7 +40,8 @@ from salacia.sea.waves import IrregularSea, SeaState
 
 __all__ = ["STATE_BLOCKS", "StateLayout", "state_layout", "StateOffsets", "LegBasis", "leg_basis", "Plant", "HullArrays",
            "LegArrays", "MachineArrays", "RunOptions", "build_plant", "modal_damping",
-           "mechanics_rhs", "full_rhs", "updated_histories", "initial_history", "observed_leg_state",
+           "mechanics_rhs", "mechanics_rhs_excited", "excitation_window_nb", "excitation_at_knots_nb",
+           "full_rhs", "updated_histories", "initial_history", "observed_leg_state",
            "leg_interface_forces", "leg_interface_at", "spudcan_reaction", "spudcan_positions",
            "initial_state", "mechanical_energy", "leg_hydro_loads"]
 
@@ -52,7 +53,9 @@ _drive_torques_nb = nb.njit(cache=True)(jacking.drivetrain_torques)
 _drive_accelerations_nb = nb.njit(cache=True)(jacking.drivetrain_accelerations)
 gear_friction_nb = nb.njit(cache=True)(jacking.gear_friction_torque)
 shaft_loss_nb = nb.njit(cache=True)(machine.shaft_loss_torque)
-_hull_excitation_nb = nb.njit(cache=True)(hull.hull_excitation_at)
+_excitation_sets_nb = nb.njit(cache=True)(hull.hull_excitation_sets_at)
+excitation_window_nb = nb.njit(cache=True)(hull.excitation_window)
+excitation_at_knots_nb = nb.njit(cache=True)(hull.excitation_at_knots)
 _hull_acceleration_nb = nb.njit(cache=True)(hull.hull_acceleration_kernel)
 _wetted_box_nb = nb.njit(cache=True)(hull.wetted_box_restoring)
 _draught_interval_nb = nb.njit(cache=True)(hull.draught_interval)
@@ -715,8 +718,19 @@ def mechanics_rhs(t, y, tau_m, history, P):
 
     ``tau_m`` (n_machines,) machine torques [N m] (positive drives lowering); ``history``
     (n_legs, 6) the seabed histories.  Hull eq. 3.12 (`hull.hull_acceleration_kernel`)
-    with the wave excitation (`hull.hull_excitation_at`) and every leg's interface force.
+    with the wave excitation summed over its components at ``t``
+    (`hull.hull_excitation_sets_at`) and every leg's interface force.  The integrator's
+    windows use `mechanics_rhs_excited` with the excitation interpolated instead.
     """
+    h = P.hull
+    f_sets, _ = _excitation_sets_nb(t, h.f_re_sets, h.f_im_sets, h.amplitude, h.omega, h.alpha, h.ramp)
+    return mechanics_rhs_excited(t, y, tau_m, history, P, f_sets)
+
+
+@nb.njit(cache=True)
+def mechanics_rhs_excited(t, y, tau_m, history, P, f_wave_sets):
+    """`mechanics_rhs` with the wave excitation of every draught set given: ``f_wave_sets``
+    (n_d, 6) [N, N m] at ``t`` (`hull.excitation_at_knots` over an integrator window)."""
     o = P.offset
     h = P.hull
     hq = y[o.hull_q:o.hull_q + 6]
@@ -726,13 +740,11 @@ def mechanics_rhs(t, y, tau_m, history, P):
     varying = h.draughts.shape[0] > 1
     k_set, w_set = _draught_interval_nb(h.draught - hq[2], h.draughts)
     if varying:  # draught sets: excitation, memory and A∞ between the two around T − q_3
-        f_h = (1.0 - w_set) * _hull_excitation_nb(t, h.f_re_sets[k_set], h.f_im_sets[k_set], h.amplitude,
-                                                  h.omega, h.alpha, h.ramp)
+        f_h = (1.0 - w_set) * f_wave_sets[k_set]
         if w_set != 0.0:
-            f_h = f_h + w_set * _hull_excitation_nb(t, h.f_re_sets[k_set + 1], h.f_im_sets[k_set + 1],
-                                                    h.amplitude, h.omega, h.alpha, h.ramp)
+            f_h = f_h + w_set * f_wave_sets[k_set + 1]
     else:
-        f_h = _hull_excitation_nb(t, h.f_re, h.f_im, h.amplitude, h.omega, h.alpha, h.ramp)
+        f_h = f_wave_sets[0].copy()
     n_r = h.rad_a.shape[0]
     if n_r > 0:  # Cummins: the radiation memory μ = C x, x' = A x + B v
         x_r = y[o.hull_radiation:o.hull_radiation + n_r]

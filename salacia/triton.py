@@ -48,10 +48,11 @@ from salacia.config import Config
 from salacia.drives.control.kernels import filtered_attitude, levelling_correction
 from salacia.extremes import leg_monitor, new_extremes, track_dc_link, track_machines, track_step
 from salacia.io.interrupts import Interrupted
-from salacia.plant import (LegBasis, Plant, RunOptions, StateLayout, build_plant, full_rhs, initial_history,
-                           initial_state, leg_basis, leg_hydro_loads, leg_interface_at, leg_interface_forces,
-                           mechanics_rhs, observed_leg_state, spudcan_positions, spudcan_reaction, state_layout,
-                           updated_histories)
+from salacia.plant import (LegBasis, Plant, RunOptions, StateLayout, build_plant, excitation_at_knots_nb,
+                           excitation_window_nb, full_rhs, initial_history, initial_state, leg_basis,
+                           leg_hydro_loads, leg_interface_at, leg_interface_forces, mechanics_rhs,
+                           mechanics_rhs_excited, observed_leg_state, spudcan_positions, spudcan_reaction,
+                           state_layout, updated_histories)
 
 log = logging.getLogger(__name__)
 
@@ -167,8 +168,10 @@ def advance_mechanics(y, t0, t1, tau_samples, dt_s, history, h, rtol, atol, h_mi
     extremes (``ext``, `extremes.track_step` with the legs' ``monitors``) updated after
     every accepted step, and the first overspeed or jack-house exceedance recorded in
     ``trip`` (`protection.trip_at_step` with ``trip_args``; the caller stops the run).
-    Error norm and step control as SciPy's RK45 (rms norm, safety 0.9, factor in
-    [0.2, 10]).  Returns ``(y, history, h, status, n_steps, n_rejected, f1)``, ``f1`` the
+    The wave excitation is summed over its components once per piece of the window, not
+    per stage (`hull.excitation_window`: cubic Hermite pieces of at most `FAST_WINDOW`,
+    exact at their knots, within 3e-11 of the force between them).  Error norm and step
+    control as SciPy's RK45 (rms norm, safety 0.9, factor in [0.2, 10]).  Returns ``(y, history, h, status, n_steps, n_rejected, f1)``, ``f1`` the
     derivative at the end with the torque ``tau_samples[-1]`` (the last accepted step's
     FSAL stage); status 0 ok, 1 step below ``h_min``, 2 non-finite state.
     """
@@ -177,6 +180,9 @@ def advance_mechanics(y, t0, t1, tau_samples, dt_s, history, h, rtol, atol, h_mi
     t = t0
     n_steps = n_rejected = 0
     f0 = f0.copy()
+    hp = P.hull  # the wave excitation over the window: cubic pieces, exact at their knots
+    wave_t, wave_f, wave_df = excitation_window_nb(t0, t1, hp.f_re_sets, hp.f_im_sets, hp.amplitude, hp.omega,
+                                                   hp.alpha, hp.ramp, FAST_WINDOW)
     while t < t1:
         if t + h >= t1 or t1 - (t + h) < 1e-3 * h:
             h_try = t1 - t
@@ -195,7 +201,8 @@ def advance_mechanics(y, t0, t1, tau_samples, dt_s, history, h, rtol, atol, h_mi
                         acc += h_try * _A[s, j] * K[j, i]
                     ys[i] = acc
                 ts = t + _C[s] * h_try
-                K[s] = mechanics_rhs(ts, ys, _tau_interp(ts, t0, dt_s, tau_samples), history, P)
+                K[s] = mechanics_rhs_excited(ts, ys, _tau_interp(ts, t0, dt_s, tau_samples), history, P,
+                                             excitation_at_knots_nb(ts, wave_t, wave_f, wave_df))
             # K[6] was evaluated at y + h Σ A[6] K = the 5th-order solution (FSAL)
             y_new[:] = ys
             # error of the embedded 4th-order solution, rms norm as SciPy's RK45

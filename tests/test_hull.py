@@ -359,6 +359,50 @@ def test_kernels_compile_with_numba_and_match_numpy(model):
     np.testing.assert_allclose(model.total_mass @ a + c @ v + k @ q, f, rtol=1e-10, atol=1e-6)
 
 
+def test_excitation_window_interpolates_every_set_within_the_hermite_bound():
+    """The integrator's windows interpolate the irregular-sea excitation (`excitation_window`,
+    `excitation_at_knots`) instead of summing its components at every stage.  Reference:
+    `hull_excitation_at` per set, summed exactly.  Tolerance: the cubic Hermite remainder
+    h⁴ max|f⁽⁴⁾|/384 with |f⁽⁴⁾| ≤ Σ a ω⁴ |f̂| (here ≤ 3e-11 of Σ a |f̂|), with a factor 10 and
+    1e-12 of Σ a |f̂| for rounding; a piece across the ramp's end, where r'' jumps by
+    (π/T_r)²/2, adds h² Δr'' Σ a |f̂| / 8 (measured: 8e-11 of Σ a |f̂|); at the knots and for the derivative the sums are exact (rtol 1e-12, and a
+    central difference's O(h²) error for df/dt)."""
+    import numba
+
+    rng = np.random.default_rng(7)
+    n, n_d = 200, 3
+    omega = np.linspace(0.2, 3.0, n)
+    amplitude = 0.05 * rng.random(n)
+    alpha = rng.uniform(0.0, 2.0 * np.pi, n)
+    f_re, f_im = 1e6 * rng.standard_normal((2, n_d, n, 6))
+    scale = np.sum(amplitude[:, None] * np.hypot(f_re, f_im), axis=1)  # (n_d, 6) bound of |f|
+    window = numba.njit(hull.excitation_window)
+    at_knots = numba.njit(hull.excitation_at_knots)
+    for ramp_time, t0 in ((0.0, 37.3), (8.0, 0.0), (8.0, 7.999)):
+        t1 = t0 + 2.0e-3
+        t_knots, f, df = window(t0, t1, f_re, f_im, amplitude, omega, alpha, ramp_time, 2.0e-3)
+        piece = np.diff(t_knots)
+        assert omega.max() * piece.max() <= hull.EXCITATION_PIECE_PHASE * (1 + 1e-12)
+        assert t_knots[0] == t0 and t_knots[-1] == t1
+        for t in np.linspace(t0, t1, 17):
+            exact = np.array([hull.hull_excitation_at(t, f_re[d], f_im[d], amplitude, omega, alpha, ramp_time)
+                              for d in range(n_d)])
+            bound = 10 * piece.max() ** 4 / 384 * np.sum(amplitude[:, None] * omega[:, None] ** 4
+                                                         * np.hypot(f_re, f_im), axis=1)
+            kink = piece.max() ** 2 * 0.5 * (np.pi / ramp_time) ** 2 / 8 if t0 < ramp_time < t1 else 0.0
+            assert np.all(np.abs(at_knots(t, t_knots, f, df) - exact) <= bound + (1e-12 + kink) * scale)
+        # at the knots: the exact sums, and df/dt against a central difference
+        exact_0 = np.array([hull.hull_excitation_at(t0, f_re[d], f_im[d], amplitude, omega, alpha, ramp_time)
+                            for d in range(n_d)])
+        np.testing.assert_allclose(f[0], exact_0, rtol=1e-12, atol=1e-12 * scale.max())
+        dt = 1e-5
+        t_c = t0 + 1e-3
+        f_sets, df_sets = hull.hull_excitation_sets_at(t_c, f_re, f_im, amplitude, omega, alpha, ramp_time)
+        diff = (hull.hull_excitation_sets_at(t_c + dt, f_re, f_im, amplitude, omega, alpha, ramp_time)[0]
+                - hull.hull_excitation_sets_at(t_c - dt, f_re, f_im, amplitude, omega, alpha, ramp_time)[0]) / (2 * dt)
+        np.testing.assert_allclose(df_sets, diff, rtol=1e-6, atol=1e-7 * scale.max())
+
+
 # --------------------------------------------------------------------------- cache
 
 

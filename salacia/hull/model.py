@@ -95,6 +95,10 @@ __all__ = [
     "build_hull_model",
     "hull_excitation_kernel",
     "hull_excitation_at",
+    "hull_excitation_sets_at",
+    "EXCITATION_PIECE_PHASE",
+    "excitation_window",
+    "excitation_at_knots",
     "hull_acceleration_kernel",
     "hanging_leg_restoring",
     "HullMotionCheck",
@@ -1054,6 +1058,81 @@ def hull_excitation_at(t, f_re, f_im, amplitude, omega, alpha, ramp_time):
         phase = omega[n] * t + alpha[n]
         f += amplitude[n] * ramp * (f_re[n] * math.cos(phase) - f_im[n] * math.sin(phase))
     return f
+
+
+#: The excitation's cubic Hermite pieces (`excitation_window`) span at most this phase of the
+#: fastest component, ω_max h [rad]: the interpolation error is below (ω_max h)⁴/384 ≈ 3e-11
+#: of the force's amplitude (the cubic Hermite remainder h⁴ max|f⁽⁴⁾|/384 with |f⁽⁴⁾| ≤ ω⁴ |f|).
+EXCITATION_PIECE_PHASE = 0.01
+
+
+@_jitable
+def hull_excitation_sets_at(t, f_re_sets, f_im_sets, amplitude, omega, alpha, ramp_time):
+    """`hull_excitation_at` for every draught set at once, with its time derivative:
+    ``(f, df)`` (n_d, 6) [N, N m] and [N/s, N m/s] at time ``t`` [s] for ``f_re_sets``/
+    ``f_im_sets`` (n_d, n, 6) [N/m].  One cos and sin per component serve every set;
+    df/dt = r' Σ a (f_re cos − f_im sin) − r Σ a ω (f_re sin + f_im cos)."""
+    n_d = f_re_sets.shape[0]
+    ramp, d_ramp = 1.0, 0.0
+    tc = max(t, 0.0)
+    if tc < ramp_time:
+        ramp = 0.5 * (1.0 - math.cos(math.pi * tc / ramp_time))
+        if t > 0.0:
+            d_ramp = 0.5 * math.pi / ramp_time * math.sin(math.pi * tc / ramp_time)
+    f = np.zeros((n_d, 6))
+    df = np.zeros((n_d, 6))
+    for n in range(amplitude.shape[0]):
+        phase = omega[n] * t + alpha[n]
+        c, s = math.cos(phase), math.sin(phase)
+        a, aw = amplitude[n], amplitude[n] * omega[n]
+        for d in range(n_d):
+            for j in range(6):
+                re, im = f_re_sets[d, n, j], f_im_sets[d, n, j]
+                g = a * (re * c - im * s)
+                f[d, j] += ramp * g
+                df[d, j] += d_ramp * g - ramp * aw * (re * s + im * c)
+    return f, df
+
+
+@_jitable
+def excitation_window(t0, t1, f_re_sets, f_im_sets, amplitude, omega, alpha, ramp_time, max_piece):
+    """Knots of a piecewise cubic Hermite interpolant of every set's excitation over
+    [``t0``, ``t1``] [s] (`excitation_at_knots` evaluates it): ``(t_knots (m + 1,),
+    f (m + 1, n_d, 6), df (m + 1, n_d, 6))``, the exact values and derivatives
+    (`hull_excitation_sets_at`) at m equal pieces no longer than ``max_piece`` [s] nor
+    `EXCITATION_PIECE_PHASE` / ω_max.  An integrator step inside the window then costs a
+    cubic per set instead of a sum over the wave components."""
+    piece = max_piece
+    for n in range(omega.shape[0]):
+        if omega[n] * piece > EXCITATION_PIECE_PHASE:
+            piece = EXCITATION_PIECE_PHASE / omega[n]
+    m = max(1, int(math.ceil((t1 - t0) / piece - 1e-9)))
+    t_knots = np.empty(m + 1)
+    f = np.empty((m + 1, f_re_sets.shape[0], 6))
+    df = np.empty_like(f)
+    for i in range(m + 1):
+        t_knots[i] = t1 if i == m else t0 + (t1 - t0) * i / m
+        f_i, df_i = hull_excitation_sets_at(t_knots[i], f_re_sets, f_im_sets, amplitude, omega, alpha, ramp_time)
+        f[i] = f_i
+        df[i] = df_i
+    return t_knots, f, df
+
+
+@_jitable
+def excitation_at_knots(t, t_knots, f, df):
+    """Every set's excitation (n_d, 6) at ``t`` [s] from the knots of `excitation_window`
+    (cubic Hermite; ``t`` outside the knots is clipped to them)."""
+    m = t_knots.shape[0] - 1
+    i = 0
+    while i < m - 1 and t > t_knots[i + 1]:
+        i += 1
+    h = t_knots[i + 1] - t_knots[i]
+    s = min(max((t - t_knots[i]) / h, 0.0), 1.0)
+    h00 = (1.0 + 2.0 * s) * (1.0 - s) ** 2
+    h10 = s * (1.0 - s) ** 2 * h
+    h01 = s * s * (3.0 - 2.0 * s)
+    h11 = s * s * (s - 1.0) * h
+    return h00 * f[i] + h10 * df[i] + h01 * f[i + 1] + h11 * df[i + 1]
 
 
 @_jitable
