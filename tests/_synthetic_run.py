@@ -75,6 +75,18 @@ def synthetic_config(duration: float = 4.0, rate: float = 20.0, **overrides):
     return default_config().with_overrides(base)
 
 
+def _z_hull(cfg) -> float:
+    """z of the hull centroid at rest [m] for the config (`salacia.hull.model.z_hull` with the
+    leg's steel mass), the value a real run writes as ``hull_reference_position``."""
+    from salacia.hull import model as hull_model
+    from salacia.leg import truss
+
+    leg = truss.LegParameters(n_bay=cfg.leg.n_bay, h_bay=cfg.leg.h_bay, b_bay=cfg.leg.b_bay,
+                              spudcan_mass=cfg.leg.spudcan_mass)
+    return hull_model.z_hull(cfg.sea.water_depth, cfg.hull.height, cfg.hull.mass, truss.leg_mass(leg),
+                             cfg.sea.water_density, cfg.hull.length, cfg.hull.width)
+
+
 def write_synthetic_run(output_dir: str | Path, run_id: str, *, duration: float = 4.0,
                         rate: float = 20.0, stop_at: float | None = None,
                         stop_reason: str = "killed (SIGTERM) at t = {t:.2f} s",
@@ -192,7 +204,10 @@ def write_synthetic_run(output_dir: str | Path, run_id: str, *, duration: float 
               "axis": np.array(["roll", "pitch"]), "mode": np.arange(6), "leg": np.arange(1)}
     static = {"node_reference_position": (("node", "xyz"), nodes, "m", "reference position of the leg nodes"),
               "element_nodes": (("element", "end"), elements, "1", "nodes of each element"),
-              "element_type": (("element",), types, "1", "0 chord, 1 horizontal, 2 diagonal, 3 spudcan link")}
+              "element_type": (("element",), types, "1", "0 chord, 1 horizontal, 2 diagonal, 3 spudcan link"),
+              # the hull centroid at rest, as the runner writes it (eq. 5.2 of the config's hull and leg)
+              "hull_reference_position": (("xyz",), np.array([0.0, 0.0, _z_hull(cfg)]), "m",
+                                          "hull centroid at rest")}
     if include_modes:
         freq = np.array([0.82, 1.13, 1.13, 2.95, 4.10, 4.10])
         shapes = np.zeros((6, n_node, 3))

@@ -75,6 +75,24 @@ def test_bad_arguments_are_clear_errors(runs, capsys):
     assert ".mp4 or .gif" in capsys.readouterr().err
 
 
+def test_hull_rest_height_is_read_from_the_run_and_an_old_run_is_a_clear_error(runs, tmp_path, capsys):
+    """The animation places the hull at the run's own hull_reference_position; a results.nc
+    without it (an older version's) is refused by name, not re-derived from config keys."""
+    import xarray as xr
+
+    run = neptunus.load_run("full", runs)
+    assert neptunus.hull_reference_height(run) == pytest.approx(
+        float(run.ds["hull_reference_position"].values[2]), rel=1e-12)
+    old = tmp_path / "old"
+    write_synthetic_run(old, "before", duration=1.0, rate=10.0)
+    path = old / "before" / "results.nc"
+    with xr.open_dataset(path, decode_times=False) as ds:
+        stripped = ds.load().drop_vars("hull_reference_position")
+    stripped.to_netcdf(path)
+    assert animator.main(["before", "--output-dir", str(old), "--no-progress"]) == 2
+    assert "no hull_reference_position" in capsys.readouterr().err
+
+
 def test_frame_times_follow_speed_and_fps():
     # 10 s shown at 5 s per video second and 10 fps: a frame every 0.5 s, both ends included
     t = animation.frame_times(2.0, 12.0, fps=10.0, speed=5.0)

@@ -38,7 +38,6 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-from salacia.hull import model as hull_model
 from salacia.leg import truss as leg
 from salacia.post import metrics
 from salacia.io import results
@@ -354,38 +353,19 @@ def leg_centreline(ref: np.ndarray, disp: np.ndarray, chords: list[np.ndarray]) 
     return pos[:, idx, :].mean(axis=1)
 
 
-def _leg_parameters(run: Run) -> leg.LegParameters:
-    """`salacia.leg.truss.LegParameters` of the leg as run (its defaults for keys the config lacks)."""
-    d = leg.LegParameters()
-    return leg.LegParameters(
-        n_bay=int(run.value("leg", "nBay", d.n_bay)), h_bay=run.value("leg", "hBay", d.h_bay),
-        b_bay=run.value("leg", "bBay", d.b_bay), spudcan_mass=run.value("leg", "spudcanMass", d.spudcan_mass),
-        rho=run.value("leg", "density", d.rho),
-        r_chord_outer=run.value("leg", "chordOuterRadius", d.r_chord_outer),
-        r_chord_inner=run.value("leg", "chordInnerRadius", d.r_chord_inner),
-        r_brace_outer=run.value("leg", "braceOuterRadius", d.r_brace_outer),
-        r_brace_inner=run.value("leg", "braceInnerRadius", d.r_brace_inner))
-
-
 def hull_reference_height(run: Run) -> float:
-    """z of the hull centroid at rest, ``z_hull`` (eq. 5.2), in m.
+    """z of the hull centroid at rest, ``z_hull`` (eq. 5.2), in m: the run's own
+    ``hull_reference_position`` (xyz; `salacia.runner` writes it) or ``attrs["z_hull"]``.
 
-    From ``hull_reference_position`` (xyz; `salacia.runner` writes it) or ``attrs["z_hull"]``
-    when the results hold them; for runs written before either, from the config as run as the
-    model has it: `salacia.hull.model.z_hull` of the hull carrying `salacia.leg.truss.leg_mass`.
-    """
+    Raises ValueError for a run written before results.nc carried either: the figures do not
+    re-derive the model from the config's keys."""
     ds = run.ds
     if "hull_reference_position" in ds.variables:
         return float(np.asarray(ds["hull_reference_position"].values).reshape(-1)[2])
     if "z_hull" in ds.attrs:
         return float(ds.attrs["z_hull"])
-    z_hull = hull_model.z_hull(run.value("sea", "waterDepth", 40.0), run.value("hull", "height", 8.0),
-                               run.value("hull", "mass", 5.0e6), leg.leg_mass(_leg_parameters(run)),
-                               run.value("sea", "waterDensity", 1025.0), run.value("hull", "length", 60.0),
-                               run.value("hull", "width", 20.0))
-    log.info("run %s: z_hull not in the results; %.3f m from the hydrostatics of the config as run",
-             run.run_id, z_hull)
-    return z_hull
+    raise ValueError(f"run {run.run_id}: results.nc has no hull_reference_position (written by a version "
+                     "before the hull's rest position was stored); run the config again to draw it")
 
 
 # =========================================================================== figures
