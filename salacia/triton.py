@@ -183,6 +183,7 @@ def advance_mechanics(y, t0, t1, tau_samples, dt_s, history, h, rtol, atol, h_mi
     hp = P.hull  # the wave excitation over the window: cubic pieces, exact at their knots
     wave_t, wave_f, wave_df = excitation_window_nb(t0, t1, hp.f_re_sets, hp.f_im_sets, hp.amplitude, hp.omega,
                                                    hp.alpha, hp.ramp, FAST_WINDOW)
+    f_wave = np.empty((wave_f.shape[1], 6))
     while t < t1:
         if t + h >= t1 or t1 - (t + h) < 1e-3 * h:
             h_try = t1 - t
@@ -202,7 +203,7 @@ def advance_mechanics(y, t0, t1, tau_samples, dt_s, history, h, rtol, atol, h_mi
                     ys[i] = acc
                 ts = t + _C[s] * h_try
                 K[s] = mechanics_rhs_excited(ts, ys, _tau_interp(ts, t0, dt_s, tau_samples), history, P,
-                                             excitation_at_knots_nb(ts, wave_t, wave_f, wave_df))
+                                             excitation_at_knots_nb(ts, wave_t, wave_f, wave_df, f_wave))
             # K[6] was evaluated at y + h Σ A[6] K = the 5th-order solution (FSAL)
             y_new[:] = ys
             # error of the embedded 4th-order solution, rms norm as SciPy's RK45

@@ -140,28 +140,6 @@ def test_zero_vector_is_the_one_reached_with_fewest_leg_transitions():
     assert n_switched.max() == 1
 
 
-def test_exp_and_phi1_equals_the_library_exponential_on_both_branches():
-    """The DTC estimator's exact rotor-flux step uses `exp_and_phi1` (series up to
-    |Re z| + |Im z| = `EXP_SERIES_MAX_ABS`).  Reference: cmath.exp, and (e^z − 1)/z with
-    e^z − 1 = (expm1(x) cos y − 2 sin²(y/2)) + i e^x sin y, free of cancellation for small z.
-    Tolerance 1e-14 relative: both are exact, only rounding separates them."""
-    import cmath
-
-    import numba
-
-    fast = numba.njit(control_kernels.exp_and_phi1)
-    limit = control_kernels.EXP_SERIES_MAX_ABS
-    for z in (0.012 - 0.0007j, -0.0016 + 0.0141j, 0.3 * limit * (1 + 1j), 0.999 * limit + 0j, 1.5 * limit * 1j,
-              -2.0 + 3.0j, 5e-3 + 0j):
-        e_ref = cmath.exp(z)
-        x, y = z.real, z.imag
-        phi_ref = complex(math.expm1(x) * math.cos(y) - 2.0 * math.sin(0.5 * y) ** 2, math.exp(x) * math.sin(y)) / z
-        for f in (control_kernels.exp_and_phi1, fast):
-            e, phi = f(z)
-            assert abs(e - e_ref) <= 1e-14 * abs(e_ref) and abs(phi - phi_ref) <= 1e-14 * abs(phi_ref), z
-    assert fast(0j) == (1.0, 1.0)
-
-
 def test_sector_boundaries_at_odd_multiples_of_30_degrees():
     # Reference: sector k is centred on the active vector at k·60° (Takahashi's S_{k+1})
     eps = 1e-9
@@ -339,7 +317,7 @@ def test_controller_phasors_agree_with_machine_steady_state():
     # Reference: salacia.drives.machine.steady_state (its own T-circuit code): torque and rms
     # current agree to 1e-10 relative
     ctl, mp = _controller(_config())
-    ma = control.MachineArrays.from_parameters(mp, 4)
+    ma = control.ControllerMachineModel.from_parameters(mp, 4)
     slip = np.array([0.002, 0.01, 0.05, 0.3])
     f_e = 37.0
     v_ll = 280.0
@@ -597,7 +575,7 @@ def test_flux_held_steady_state_matches_the_voltage_driven_equivalent_circuit():
     slip given) at the same operating point: the same current and torque to 1e-9."""
     cfg = _config()
     _, mp = _controller(cfg)
-    ma = control.MachineArrays.from_parameters(mp, 1)
+    ma = control.ControllerMachineModel.from_parameters(mp, 1)
     w_e, w_sl = np.array([2 * math.pi * 50.0]), np.array([3.7])
     i_s, _, lam_s, _, tau = control._phasors(np.array([325.0 + 0j]), w_e, w_sl, ma)
     i_mag, tau_fh = control.flux_held_steady_state(abs(lam_s[0]), w_sl, ma)

@@ -390,7 +390,8 @@ def test_excitation_window_interpolates_every_set_within_the_hermite_bound():
             bound = 10 * piece.max() ** 4 / 384 * np.sum(amplitude[:, None] * omega[:, None] ** 4
                                                          * np.hypot(f_re, f_im), axis=1)
             kink = piece.max() ** 2 * 0.5 * (np.pi / ramp_time) ** 2 / 8 if t0 < ramp_time < t1 else 0.0
-            assert np.all(np.abs(at_knots(t, t_knots, f, df) - exact) <= bound + (1e-12 + kink) * scale)
+            got = at_knots(t, t_knots, f, df, np.empty((n_d, 6)))
+            assert np.all(np.abs(got - exact) <= bound + (1e-12 + kink) * scale)
         # at the knots: the exact sums, and df/dt against a central difference
         exact_0 = np.array([hull.hull_excitation_at(t0, f_re[d], f_im[d], amplitude, omega, alpha, ramp_time)
                             for d in range(n_d)])

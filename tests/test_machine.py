@@ -267,39 +267,6 @@ def test_flux_zoh_step_composes():
     assert np.allclose(one[0], two[0], rtol=0, atol=1e-12) and np.allclose(one[1], two[1], rtol=0, atol=1e-12)
 
 
-def test_zoh_step_series_and_closed_form_equal_the_matrix_exponential():
-    """Both branches of `zoh_step_one` (the Taylor series of e^{A dt} up to ‖A dt‖∞ =
-    `ZOH_SERIES_MAX_NORM`, the eigenvalue closed form above) against an independent
-    reference: scipy's expm of the flux equations augmented with the rotating voltage,
-    z = (ψ_s, ψ_r, u), z' = [[A, e_1], [0, jω_u]] z.  Tolerance 1e-13 of the flux: both are
-    exact, so only rounding separates them (the series stops at 1e-17 of its first term)."""
-    import cmath
-
-    from scipy.linalg import expm
-
-    _, (R_s, R_r, L_s, L_r, L_m, pp) = _three_machines()
-    r_s, r_r, l_s, l_r, l_m = R_s[0], R_r[0], L_s[0], L_r[0], L_m[0]
-    inv_d = 1.0 / (l_s * l_r - l_m * l_m)
-    psi_s, psi_r, u0 = 1.1 + 0.4j, 0.95 + 0.3j, 1400.0 * cmath.exp(0.7j)
-    import numba
-
-    zoh = numba.njit(m.zoh_step_one)
-    seen = set()
-    for omega_u, omega_r in ((377.0, 360.0), (0.0, 180.0), (-50.0, -40.0)):
-        a = np.array([[-r_s * l_r * inv_d, r_s * l_m * inv_d, 1.0],
-                      [r_r * l_m * inv_d, -r_r * l_s * inv_d + 1j * omega_r, 0.0],
-                      [0.0, 0.0, 1j * omega_u]])
-        norm_per_s = max(abs(a[0, 0]) + abs(a[0, 1]), abs(a[1, 0]) + abs(a[1, 1].real) + abs(omega_r))
-        for dt in (4e-5, 2e-4, 0.5 * m.ZOH_SERIES_MAX_NORM / norm_per_s, 2.0 * m.ZOH_SERIES_MAX_NORM / norm_per_s,
-                   1e-2):
-            seen.add(dt * norm_per_s <= m.ZOH_SERIES_MAX_NORM)
-            ref = expm(a * dt) @ np.array([psi_s, psi_r, u0])
-            for step in (m.zoh_step_one, zoh):
-                got = step(psi_s, psi_r, u0, omega_u, omega_r, dt, r_s, r_r, l_s, l_r, l_m)
-                assert abs(got[0] - ref[0]) < 1e-13 * abs(ref[0]) and abs(got[1] - ref[1]) < 1e-13 * abs(ref[1])
-    assert seen == {True, False}  # both branches ran
-
-
 def test_machine_rhs_conserves_energy_and_vectorises():
     # 3/2 u·i_s = copper losses + dW/dt + τ ω_m with dW/dt = 3/2 (i_s·λ̇_s + i_r·λ̇_r)
     # (linear magnetics, amplitude-invariant αβ): checks the torque and its sign

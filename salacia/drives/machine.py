@@ -211,13 +211,6 @@ def flux_zoh_step(lambda_s_ab, lambda_r_ab, u0_s_ab, omega_u, omega_m, dt,
     return out_s, out_r
 
 
-#: `zoh_step_one` sums e^{A dt} as its Taylor series while ‖A dt‖∞ is at most this (the
-#: fast path's samples: 0.01-0.02 at 25 kHz), to 1e-17 of the leading term; above it, the
-#: closed form from the eigenvalues of A dt.  Both are exact to rounding (tests/test_machine.py);
-#: the series needs no square root or complex exponential.
-ZOH_SERIES_MAX_NORM = 0.1
-
-
 @_jitable
 def zoh_step_one(psi_s, psi_r, u0, omega_u, omega_r, dt, R_s, R_r, L_s, L_r, L_m):
     """`flux_zoh_step` of one machine in complex-vector form: the stator and rotor fluxes
@@ -234,24 +227,6 @@ def zoh_step_one(psi_s, psi_r, u0, omega_u, omega_r, dt, R_s, R_r, L_s, L_r, L_m
     det_n = n11 * n22 - a12 * a21
     x_s = n22 * u0 / det_n
     x_r = a21 * u0 / det_n
-    y_s = psi_s - x_s
-    y_r = psi_r - x_r
-    rot = cmath.exp(1j * omega_u * dt)
-    norm = dt * max(abs(a11.real) + abs(a12.real), abs(a21.real) + abs(a22.real) + abs(omega_r))
-    if norm <= ZOH_SERIES_MAX_NORM:
-        # e^{A dt} y = Σ (A dt)^k y / k!, until the bound ‖A dt‖^k / k! of the next term is below 1e-17
-        v_s, v_r = y_s, y_r
-        sum_s, sum_r = y_s, y_r
-        bound = 1.0
-        k = 1
-        while bound > 1e-17:
-            dt_k = dt / k
-            v_s, v_r = (a11 * v_s + a12 * v_r) * dt_k, (a21 * v_s + a22 * v_r) * dt_k
-            sum_s += v_s
-            sum_r += v_r
-            bound *= norm / k
-            k += 1
-        return sum_s + x_s * rot, sum_r + x_r * rot
     # e^{A dt} from the eigenvalues s ± δ of A dt (Cayley-Hamilton / Sylvester)
     s = 0.5 * (a11 + a22) * dt
     delta = cmath.sqrt((0.5 * (a11 - a22) * dt) ** 2 + a12 * a21 * dt * dt)
@@ -268,6 +243,9 @@ def zoh_step_one(psi_s, psi_r, u0, omega_u, omega_r, dt, R_s, R_r, L_s, L_r, L_m
     e22 = c0 + c1 * (a22 * dt - s)
     e12 = c1 * a12 * dt
     e21 = c1 * a21 * dt
+    y_s = psi_s - x_s
+    y_r = psi_r - x_r
+    rot = cmath.exp(1j * omega_u * dt)
     return e11 * y_s + e12 * y_r + x_s * rot, e21 * y_s + e22 * y_r + x_r * rot
 
 

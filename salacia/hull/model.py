@@ -1119,9 +1119,10 @@ def excitation_window(t0, t1, f_re_sets, f_im_sets, amplitude, omega, alpha, ram
 
 
 @_jitable
-def excitation_at_knots(t, t_knots, f, df):
-    """Every set's excitation (n_d, 6) at ``t`` [s] from the knots of `excitation_window`
-    (cubic Hermite; ``t`` outside the knots is clipped to them)."""
+def excitation_at_knots(t, t_knots, f, df, out):
+    """Every set's excitation at ``t`` [s] from the knots of `excitation_window` (cubic
+    Hermite; ``t`` outside the knots is clipped to them), written into ``out`` (n_d, 6) and
+    returned (no allocation per integrator stage)."""
     m = t_knots.shape[0] - 1
     i = 0
     while i < m - 1 and t > t_knots[i + 1]:
@@ -1132,7 +1133,10 @@ def excitation_at_knots(t, t_knots, f, df):
     h10 = s * (1.0 - s) ** 2 * h
     h01 = s * s * (3.0 - 2.0 * s)
     h11 = s * s * (s - 1.0) * h
-    return h00 * f[i] + h10 * df[i] + h01 * f[i + 1] + h11 * df[i + 1]
+    for d in range(f.shape[1]):
+        for j in range(6):
+            out[d, j] = h00 * f[i, d, j] + h10 * df[i, d, j] + h01 * f[i + 1, d, j] + h11 * df[i + 1, d, j]
+    return out
 
 
 @_jitable

@@ -134,7 +134,7 @@ __all__ = [
     "ControlParameters",
     "ControllerDesign",
     "DrivePlant",
-    "MachineArrays",
+    "ControllerMachineModel",
     "Measurement",
     "Command",
     "InitialState",
@@ -348,8 +348,9 @@ class DrivePlant:
 
 
 @dataclass(frozen=True)
-class MachineArrays:
-    """Controller's machine model as (n,) arrays (one entry per machine), SI.
+class ControllerMachineModel:
+    """The controller's model of its machines as (n,) arrays (one entry per machine), SI: what
+    the estimator and the V/Hz design assume (the plant's own circuit is `salacia.plant.MachineArrays`).
 
     ``R_s, R_r`` [Ω], ``L_s, L_r, L_m`` [H], ``pole_pairs`` [-].
     """
@@ -362,7 +363,7 @@ class MachineArrays:
     pole_pairs: np.ndarray
 
     @classmethod
-    def from_parameters(cls, params, n_machines: int) -> "MachineArrays":
+    def from_parameters(cls, params, n_machines: int) -> "ControllerMachineModel":
         """Broadcast a `salacia.drives.machine.MachineParameters` (scalars or (n,) fields) to n machines."""
         def arr(x):
             return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), (n_machines,)))
@@ -571,7 +572,7 @@ def group_averaging_matrix(group) -> np.ndarray:
 # (salacia.drives.machine.steady_state takes one supply); the tests check the two agree.
 
 
-def _phasors(u, omega_e, omega_sl, ma: MachineArrays):
+def _phasors(u, omega_e, omega_sl, ma: ControllerMachineModel):
     """Steady-state phasors for voltage phasor u, frequency ω_e and slip frequency ω_sl.
 
     Synchronous frame, d/dt → jω_e in eq. 4.3: ``u = R_s i_s + jω_e λ_s``,
@@ -590,7 +591,7 @@ def _phasors(u, omega_e, omega_sl, ma: MachineArrays):
     return i_s, i_r, lam_s, lam_r, tau
 
 
-def flux_held_steady_state(lambda_s, omega_sl, ma: MachineArrays):
+def flux_held_steady_state(lambda_s, omega_sl, ma: ControllerMachineModel):
     """Steady state at stator flux amplitude ``lambda_s`` [Wb] and slip frequency ``omega_sl``
     [rad/s], whatever the rotor speed: ``|i_s|`` [A] (phase peak) and torque τ [N m].
 
@@ -606,7 +607,7 @@ def flux_held_steady_state(lambda_s, omega_sl, ma: MachineArrays):
     return np.abs(i_s), 1.5 * ma.pole_pairs * np.imag(np.conj(lambda_s) * i_s)
 
 
-def current_limited_slip(i_limit, lambda_s, ma: MachineArrays):
+def current_limited_slip(i_limit, lambda_s, ma: ControllerMachineModel):
     """Slip frequency [rad/s] at which the stator current amplitude reaches ``i_limit`` [A]
     with the stator flux held at ``lambda_s`` [Wb] (`flux_held_steady_state`), capped at the
     slip of the largest torque (beyond it more current gives less torque)."""
@@ -617,7 +618,7 @@ def current_limited_slip(i_limit, lambda_s, ma: MachineArrays):
     return float(w[0])
 
 
-def _breakdown_slip_frequency(omega_e, ma: MachineArrays):
+def _breakdown_slip_frequency(omega_e, ma: ControllerMachineModel):
     """Motoring breakdown slip frequency s_max ω_e [rad/s] (Thévenin, as `machine.breakdown`)."""
     w = np.maximum(np.abs(omega_e), 1e-3)
     z_s = ma.R_s + 1j * w * (ma.L_s - ma.L_m)
@@ -658,7 +659,7 @@ class _Controller:
 
     law = ""
 
-    def __init__(self, params: ControlParameters, design: ControllerDesign, machines: MachineArrays,
+    def __init__(self, params: ControlParameters, design: ControllerDesign, machines: ControllerMachineModel,
                  n_chords: int, n_levels: int, inverter_tables, levelling: LevellingArgs | None = None):
         self.params = params
         self.design = design
@@ -1026,7 +1027,7 @@ def design_controller(params: ControlParameters, plant: DrivePlant) -> Controlle
     omega_m_n = sheet.rated_speed_rpm * 2.0 * math.pi / 60.0
     tau_n = sheet.rated_power / omega_m_n
     u_n = _SQRT2_3 * sheet.rated_voltage
-    ma1 = MachineArrays.from_parameters(machine_params, 1)
+    ma1 = ControllerMachineModel.from_parameters(machine_params, 1)
     # rated stator flux: equivalent circuit at rated voltage, frequency and slip
     w_sl_n = np.array([omega_e_n - pp * omega_m_n])
     lam_s_n = abs(_phasors(np.array([u_n + 0j]), np.array([omega_e_n]), w_sl_n, ma1)[2][0])
@@ -1079,7 +1080,7 @@ def build_controller(params: ControlParameters, plant: DrivePlant):
     """
     n_chords, n_levels, n_machines = int(plant.n_chords), int(plant.n_levels), plant.n_machines
     design = design_controller(params, plant)
-    machines = MachineArrays.from_parameters(plant.machine, n_machines)
+    machines = ControllerMachineModel.from_parameters(plant.machine, n_machines)
     tables = _inverter_tables()
     cls = DtcController if params.law == "dtc" else VhzController
     leg_xy = np.ascontiguousarray(np.asarray(plant.leg_xy, dtype=float).reshape(-1, 2))

@@ -31,8 +31,6 @@ from salacia.drives.inverter import sinusoidal_voltage_ab
 from salacia.jit import jitable as register_jitable
 
 __all__ = [
-    "EXP_SERIES_MAX_ABS",
-    "exp_and_phi1",
     "LevellingArgs",
     "DtcWork",
     "dtc_work",
@@ -279,34 +277,6 @@ def vhz_kernel(theta_u, omega_e, u_rated, omega_e_rated, boost_ratio, u_max):
     """
     u0 = sinusoidal_voltage_ab(vhz_amplitude(omega_e, u_rated, omega_e_rated, boost_ratio, u_max), theta_u)
     return u0
-
-
-#: `exp_and_phi1` sums its series while |z| is at most this (the estimator's a dt at 25 kHz:
-#: about 0.015); above it, the library's exponential.
-EXP_SERIES_MAX_ABS = 0.1
-
-
-@register_jitable
-def exp_and_phi1(z):
-    """``(e^z, (e^z − 1)/z)`` of a complex ``z``, exact to rounding: for |z| ≤
-    `EXP_SERIES_MAX_ABS` both Taylor series (Σ z^k/k!, Σ z^k/(k + 1)!) until the next term's
-    bound |z|^k/k! is below 1e-17, with no complex exponential; above it, cmath.exp."""
-    r = abs(z.real) + abs(z.imag)
-    if r > EXP_SERIES_MAX_ABS:
-        e = cmath.exp(z)
-        return e, (e - 1.0) / z
-    term = 1.0 + 0j
-    e = 1.0 + 0j
-    phi = 1.0 + 0j
-    bound = 1.0
-    k = 1
-    while bound > 1e-17:
-        term = term * z / k
-        e += term
-        phi += term / (k + 1)
-        bound *= r / k
-        k += 1
-    return e, phi
 
 
 @register_jitable
@@ -843,9 +813,9 @@ def dtc_sample_into(state_f, state_i, i_s_ab, omega_m, tau_ext, use_speed_loop, 
         lv_a = state_f[m, DTC_F_LAMBDA_S_HAT] + dt * (state_f[m, DTC_F_U_HELD] - R_s * im_a)
         lv_b = state_f[m, DTC_F_LAMBDA_S_HAT + 1] + dt * (state_f[m, DTC_F_U_HELD + 1] - R_s * im_b)
         a = complex(-R_r / L_r, pp * w_m)
-        e_a, phi_a = exp_and_phi1(a * dt)
+        e_a = cmath.exp(a * dt)
         psi_r = (e_a * complex(state_f[m, DTC_F_LAMBDA_R], state_f[m, DTC_F_LAMBDA_R + 1])
-                 + dt * phi_a * (R_r * L_m / L_r) * complex(im_a, im_b))
+                 + (e_a - 1.0) / a * (R_r * L_m / L_r) * complex(im_a, im_b))
         sigma_ls = L_s - L_m * L_m / L_r
         kr = L_m / L_r
         lc_a = sigma_ls * i_a + kr * psi_r.real
