@@ -440,7 +440,7 @@ def test_moment_share_rigid_leg_recovers_design_beta(cfg, s):
     """
     betas = []
     for fac in (100.0, 1000.0):
-        st = Setup(cfg, leg_params=replace(s.lp, E=s.lp.E * fac), jp=s.jp, gp=s.gp)
+        st = Setup(cfg, leg_params=replace(s.lp, youngs_modulus=s.lp.youngs_modulus * fac), jp=s.jp, gp=s.gp)
         r = jack_house_linear.linear_moment_share(st.K, st.jp, st.gp, st.house, st.cn, st.czn, st.n, moment=(1e6, 0.0))
         # interface reactions balance the applied moment (statics, to solver roundoff)
         assert np.allclose(r.m_jacking + r.m_guides, [-1e6, 0.0], rtol=0, atol=1e-3)

@@ -198,10 +198,10 @@ def test_assembled_free_leg_has_exactly_six_rigid_body_zero_modes(default_leg):
 
 def exact_member_mass(params):
     """Σ ρ A l of the thesis leg from Tables 5.3-5.5 directly (no leg geometry used)."""
-    a_c = math.pi * (params.r_chord_outer**2 - params.r_chord_inner**2)
-    a_b = math.pi * (params.r_brace_outer**2 - params.r_brace_inner**2)
+    a_c = math.pi * (params.chord_outer_radius**2 - params.chord_inner_radius**2)
+    a_b = math.pi * (params.brace_outer_radius**2 - params.brace_inner_radius**2)
     n, h, b = params.n_bay, params.h_bay, params.b_bay
-    return params.rho * (a_c * 3 * n * h + a_b * (3 * (n + 1) * b + 3 * n * math.hypot(h, b)))
+    return params.density * (a_c * 3 * n * h + a_b * (3 * (n + 1) * b + 3 * n * math.hypot(h, b)))
 
 
 @pytest.mark.parametrize("mass", ["consistent", "lumped"])

@@ -541,7 +541,7 @@ def test_hydro_added_mass_in_the_leg_mass_matrix(hydro_model):
                    np.clip((z_top - lo) / np.maximum(hi - lo, 1e-12), 0.0, 1.0)) * ln
     member = g.element_type != leg.LINK
     chord = g.element_type == leg.CHORD
-    D = np.where(chord, 2 * m.leg_params.r_chord_outer, 2 * m.leg_params.r_brace_outer)
+    D = np.where(chord, 2 * m.leg_params.chord_outer_radius, 2 * m.leg_params.brace_outer_radius)
     per_m = RHO * (2.0 - 1.0) * math.pi * D ** 2 / 4
     for dof, comp in ((2, 2), (0, 0)):
         u = np.zeros(g.n_dof)

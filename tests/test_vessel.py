@@ -132,7 +132,7 @@ def test_a_hull_moment_gives_non_opposing_leg_loads_as_the_frame_calculation(fou
     k_soil = float(np.interp(p_max, lg.seabed_params.curves.p_vertical, lg.seabed_params.k_v))
     k_jack = jacking.N_CHORDS * jacking.jacking_vertical_stiffness(lg.jacking_params)
     lp = lg.leg_params
-    ea = lp.E * math.pi * (lp.r_chord_outer ** 2 - lp.r_chord_inner ** 2)
+    ea = lp.youngs_modulus * math.pi * (lp.chord_outer_radius ** 2 - lp.chord_inner_radius ** 2)
     length = float(np.min(lg.house.pinion_z0) - lg.geometry.nodes[lg.geometry.spudcan_node, 2])
     k_leg = 1.0 / (1.0 / k_soil + 1.0 / k_jack + length / (jacking.N_CHORDS * ea))
     M = 1.0e8

@@ -360,7 +360,7 @@ def cantilever_data(length: float = 5.0, n_static: int = 10, n_elements=(1, 2, 4
     cfg = default_config()
     p = leg.LegParameters.from_config(cfg)
     sec = p.chord_section
-    E, G, rho = p.E, p.G, p.rho
+    E, G, rho = p.youngs_modulus, p.G, p.density
 
     def beam(n, **kw):
         z = np.linspace(0.0, length, n + 1)

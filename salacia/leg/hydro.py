@@ -371,7 +371,7 @@ def morison_elements(leg_params, geometry, hp: LegHydroParameters, z_top: float,
     d = geometry.nodes[el[sel, 1]] - geometry.nodes[el[sel, 0]]
     length = np.sqrt(np.sum(d * d, axis=1))
     chord = typ[sel] == leg_fe.CHORD
-    diameter = np.where(chord, 2.0 * leg_params.r_chord_outer, 2.0 * leg_params.r_brace_outer)
+    diameter = np.where(chord, 2.0 * leg_params.chord_outer_radius, 2.0 * leg_params.brace_outer_radius)
     s, w = gauss_legendre(hp.n_gauss)
     m, n_h = sel.size, nodes.size
     inc_a = np.zeros((n_h, m))
@@ -651,7 +651,8 @@ def _pchip_coefficients(x, y):
 
 def trapped_water_mass(leg_params, rho: float) -> float:
     """Water inside a flooded spudcan [kg]: ρ (π r² h − m_s/ρ_steel)."""
-    v = math.pi * leg_params.spudcan_radius ** 2 * leg_params.spudcan_height - leg_params.spudcan_mass / leg_params.rho
+    lp = leg_params
+    v = math.pi * lp.spudcan_radius ** 2 * lp.spudcan_height - lp.spudcan_mass / lp.density
     return max(rho * v, 0.0)
 
 

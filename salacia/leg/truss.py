@@ -121,7 +121,9 @@ def section_properties(r_outer: float, r_inner: float, nu: float) -> SectionProp
 class LegParameters:
     """Leg, spudcan and FE switches (thesis Tables 5.3-5.5; config [leg] and [simulation]).
 
-    Lengths in m, E in Pa, density in kg/m³, masses in kg.
+    Field names are the ``[leg]`` keys' (``youngs_modulus`` = youngsModulus E, ``poisson_ratio``
+    ν, ``density`` ρ, ``chord_outer_radius`` ...).  Lengths in m, E in Pa, density in
+    kg/m³, masses in kg.
 
     ``link_stiffness_factor``: the spudcan is rigid (thesis 5.2.3); its links to the
     three bottom chord nodes carry the chord section with E × this factor and no mass.
@@ -142,13 +144,13 @@ class LegParameters:
     spudcan_height: float = 2.5
     spudcan_mass: float = 3.0e5
     spudcan_clearance: float = 1.4
-    E: float = 210e9
-    nu: float = 0.3
-    rho: float = 7900.0
-    r_chord_outer: float = 0.300
-    r_chord_inner: float = 0.225
-    r_brace_outer: float = 0.150
-    r_brace_inner: float = 0.115
+    youngs_modulus: float = 210e9
+    poisson_ratio: float = 0.3
+    density: float = 7900.0
+    chord_outer_radius: float = 0.300
+    chord_inner_radius: float = 0.225
+    brace_outer_radius: float = 0.150
+    brace_inner_radius: float = 0.115
     buoyancy: str = "none"
     mass: str = "consistent"
     rotary_inertia: bool = True
@@ -161,8 +163,8 @@ class LegParameters:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"LegParameters.{name} = {value!r}: allowed (0, inf)")
 
-        for name in ("h_bay", "b_bay", "spudcan_radius", "spudcan_height", "spudcan_mass", "E", "rho",
-                     "r_chord_outer", "r_brace_outer", "link_stiffness_factor"):
+        for name in ("h_bay", "b_bay", "spudcan_radius", "spudcan_height", "spudcan_mass", "youngs_modulus",
+                     "density", "chord_outer_radius", "brace_outer_radius", "link_stiffness_factor"):
             positive(name)
         if not (isinstance(self.n_bay, int) and self.n_bay >= 1):
             raise ValueError(f"LegParameters.n_bay = {self.n_bay!r}: allowed integer >= 1")
@@ -172,9 +174,10 @@ class LegParameters:
         if not self.spudcan_clearance >= 0.0:
             raise ValueError(f"LegParameters.spudcan_clearance = {self.spudcan_clearance!r}: "
                              "allowed [0, inf)")
-        if not (0.0 <= self.nu < 0.5):
-            raise ValueError(f"LegParameters.nu = {self.nu!r}: allowed [0, 0.5)")
-        for outer, inner in (("r_chord_outer", "r_chord_inner"), ("r_brace_outer", "r_brace_inner")):
+        if not (0.0 <= self.poisson_ratio < 0.5):
+            raise ValueError(f"LegParameters.poisson_ratio = {self.poisson_ratio!r}: allowed [0, 0.5)")
+        for outer, inner in (("chord_outer_radius", "chord_inner_radius"),
+                             ("brace_outer_radius", "brace_inner_radius")):
             if not (0.0 <= getattr(self, inner) < getattr(self, outer)):
                 raise ValueError(f"LegParameters.{inner} = {getattr(self, inner)!r}: allowed "
                                  f"[0, {outer} = {getattr(self, outer)})")
@@ -186,15 +189,15 @@ class LegParameters:
     @property
     def G(self) -> float:
         """Shear modulus G = E / 2(1+ν) [Pa] (eq. 5.5)."""
-        return self.E / (2.0 * (1.0 + self.nu))
+        return self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
 
     @property
     def chord_section(self) -> SectionProperties:
-        return section_properties(self.r_chord_outer, self.r_chord_inner, self.nu)
+        return section_properties(self.chord_outer_radius, self.chord_inner_radius, self.poisson_ratio)
 
     @property
     def brace_section(self) -> SectionProperties:
-        return section_properties(self.r_brace_outer, self.r_brace_inner, self.nu)
+        return section_properties(self.brace_outer_radius, self.brace_inner_radius, self.poisson_ratio)
 
     @classmethod
     def from_config(cls, cfg) -> "LegParameters":
@@ -205,9 +208,9 @@ class LegParameters:
             chord_subdivisions=leg.chord_subdivisions,
             spudcan_radius=leg.spudcan_radius, spudcan_height=leg.spudcan_height, spudcan_mass=leg.spudcan_mass,
             spudcan_clearance=leg.spudcan_clearance,
-            E=leg.youngs_modulus, nu=leg.poisson_ratio, rho=leg.density,
-            r_chord_outer=leg.chord_outer_radius, r_chord_inner=leg.chord_inner_radius,
-            r_brace_outer=leg.brace_outer_radius, r_brace_inner=leg.brace_inner_radius,
+            youngs_modulus=leg.youngs_modulus, poisson_ratio=leg.poisson_ratio, density=leg.density,
+            chord_outer_radius=leg.chord_outer_radius, chord_inner_radius=leg.chord_inner_radius,
+            brace_outer_radius=leg.brace_outer_radius, brace_inner_radius=leg.brace_inner_radius,
             buoyancy=leg.buoyancy,
             mass="consistent" if sim.use_consistent_mass_method else "lumped",
             rotary_inertia=bool(sim.allow_rotary_inertia), shear=bool(sim.allow_shear),
@@ -369,13 +372,13 @@ def element_sections(params: LegParameters, geometry: LegGeometry) -> ElementSec
     def pick(vc, vb):
         return np.where(chordlike, vc, vb).astype(float)
 
-    E = np.where(is_link, params.E * params.link_stiffness_factor, params.E).astype(float)
-    G = E / (2.0 * (1.0 + params.nu))
-    rho = np.where(is_link, 0.0, params.rho).astype(float)
+    E = np.where(is_link, params.youngs_modulus * params.link_stiffness_factor, params.youngs_modulus).astype(float)
+    G = E / (2.0 * (1.0 + params.poisson_ratio))
+    rho = np.where(is_link, 0.0, params.density).astype(float)
     return ElementSections(E=E, G=G, rho=rho, A=pick(c.A, b.A), A_s=pick(c.A_s, b.A_s),
                            I_y=pick(c.I_y, b.I_y), I_z=pick(c.I_z, b.I_z), J=pick(c.J, b.J),
-                           r_outer=pick(params.r_chord_outer, params.r_brace_outer),
-                           r_inner=pick(params.r_chord_inner, params.r_brace_inner))
+                           r_outer=pick(params.chord_outer_radius, params.brace_outer_radius),
+                           r_inner=pick(params.chord_inner_radius, params.brace_inner_radius))
 
 
 # --------------------------------------------------------------------------- element matrices
@@ -779,7 +782,7 @@ def buoyancy_load(params: LegParameters, geometry: LegGeometry, z_waterline: flo
     np.add.at(f, N_DOF_NODE * geometry.elements[:, 0] + 2, f1)
     np.add.at(f, N_DOF_NODE * geometry.elements[:, 1] + 2, f2)
     if geometry.nodes[geometry.spudcan_node, 2] < z_waterline:
-        f[N_DOF_NODE * geometry.spudcan_node + 2] += rho_w * g * params.spudcan_mass / params.rho
+        f[N_DOF_NODE * geometry.spudcan_node + 2] += rho_w * g * params.spudcan_mass / params.density
     return f
 
 
@@ -1024,5 +1027,5 @@ def chord_buckling_load(params: LegParameters) -> float:
     choice that gives its 90.1e6 N for the default chord.  A chord held at both bracing
     levels against sway would have K ≤ 1, i.e. P_cr ≥ 4× this value.
     """
-    return math.pi**2 * params.E * params.chord_section.I_y / (2.0 * params.h_bay) ** 2
+    return math.pi**2 * params.youngs_modulus * params.chord_section.I_y / (2.0 * params.h_bay) ** 2
 
