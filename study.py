@@ -85,9 +85,12 @@ def _run(argv: list[str]) -> int:
         print(f"study {study.study_id} interrupted ({exc or 'Ctrl-C'}); run the same command to resume",
               file=sys.stderr)
         return 130
-    failed = report.failed
-    print(f"study {study.study_id}: {len(report.outcomes) - len(failed)} complete, {len(failed)} failed, "
+    failed, tripped = report.failed, report.tripped
+    n_complete = len(report.outcomes) - len(failed) - len(tripped)
+    print(f"study {study.study_id}: {n_complete} complete, {len(tripped)} tripped, {len(failed)} failed, "
           f"{len(study.skipped)} skipped in {report.wall_time_s:.1f} s ({report.executor}); {report.dataset_path}")
+    for name in tripped:
+        print(f"  tripped {name}: {report.outcomes[name].stop_reason}")
     for name in failed:
         print(f"  failed {name}: {report.outcomes[name].stop_reason}")
     return 1 if failed else 0

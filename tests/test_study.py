@@ -267,10 +267,38 @@ def test_failed_case_is_recorded_and_resume_reruns_only_incomplete_cases(tmp_pat
     capsys.readouterr()
     # the same study again: "ok" is kept, "diverges" moved aside (never overwritten) and re-run
     assert study_cli.main([str(path), "--workers", "1", "--output-dir", str(out), "--no-progress"]) == 1
-    assert "1 complete case(s) kept, 1 to run" in capsys.readouterr().out
+    assert "1 finished case(s) kept, 1 to run" in capsys.readouterr().out
     assert (sd / "ok" / "summary.json").stat().st_mtime_ns == ok_mtime
     assert (sd / "diverges.failed-1" / "summary.json").is_file() and (sd / "diverges" / "summary.json").is_file()
     assert not (sd / "study.lock").exists()
+
+
+def test_tripped_case_is_a_finished_failing_case_that_resume_keeps(tmp_path, capsys):
+    """A case that the drives' protection stops (here: an overcurrent limit of 5 % of the rated peak,
+    below the magnetising current) is a physical outcome: status "tripped", its
+    metrics up to the trip in study.nc, pass 0 with governing criterion drive_trip, no failed
+    case (exit 0), and a resume keeps it instead of re-running it."""
+    path = write_study(tmp_path, "trips", "[cases]\nok = control.strategy=common_chord\n"
+                                          "trips = protection.overcurrentRatio=0.05\n")
+    out = tmp_path / "out"
+    assert study_cli.main([str(path), "--workers", "1", "--output-dir", str(out), "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "1 complete, 1 tripped, 0 failed" in text and "tripped trips: drive trip: overcurrent" in text
+    sd = out / st.load_study(path).study_id
+    ds = xr.load_dataset(sd / "study.nc")
+    assert list(ds["complete"].values) == [1.0, 0.0] and list(ds["tripped"].values) == [0.0, 1.0]
+    assert list(ds["pass"].values) == [1.0, 0.0]
+    assert str(ds["governing_criterion"].values[1]) == "drive_trip" and np.isnan(ds["margin"].values[1])
+    assert np.isfinite(ds["peak_machine_torque_Nm"].values[1])  # its peaks up to the trip
+    status = json.loads((sd / "status.json").read_text())
+    assert status["cases"]["trips"]["status"] == "tripped"
+    mtime = (sd / "trips" / "summary.json").stat().st_mtime_ns
+    assert study_cli.main([str(path), "--workers", "1", "--output-dir", str(out), "--no-progress"]) == 0
+    assert "2 finished case(s) kept, 0 to run" in capsys.readouterr().out
+    assert (sd / "trips" / "summary.json").stat().st_mtime_ns == mtime and not (sd / "trips.failed-1").exists()
+    # the study's wall time is that of both sittings
+    again = json.loads((sd / "status.json").read_text())
+    assert again["sittings"] == 2 and again["wall_time_s"] > status["wall_time_s"]
 
 
 def _wait(predicate, timeout, what):
@@ -369,7 +397,7 @@ def test_killed_worker_is_retried_and_killed_client_resumes(tmp_path, cluster):
         psutil.wait_procs(extra, timeout=15)  # a LocalCluster's workers go with their client
         resumed = run_cli([str(path), *args, "--output-dir", str(out), "--no-progress"], timeout=200)
         assert resumed.returncode == 0, resumed.stdout[-3000:] + resumed.stderr[-3000:]
-        m = re.search(r"resuming, (\d+) complete case\(s\) kept, (\d+) to run", resumed.stdout)
+        m = re.search(r"resuming, (\d+) finished case\(s\) kept, (\d+) to run", resumed.stdout)
         assert m and int(m.group(1)) >= 1 and int(m.group(2)) >= 1, resumed.stdout
         ds = xr.load_dataset(sd / "study.nc")
         assert np.all(ds["complete"].values == 1) and np.all(np.isfinite(ds["peak_pinion_force_N"].values))

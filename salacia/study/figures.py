@@ -34,7 +34,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from salacia.study.definition import metric_units
-from salacia.study.results import sea_state_axes
+from salacia.study.results import TRIP_CRITERION, is_tripped, sea_state_axes
 
 log = logging.getLogger(__name__)
 
@@ -222,7 +222,7 @@ def strategy_comparison(ds: xr.Dataset, metrics: Sequence[str] = COMPARISON_METR
             for p, vv, why in zip(pos, v, reasons[i]):
                 if not np.isfinite(vv):
                     text = ("n/a" if why.startswith("skipped") else "none" if why == "complete"
-                            else "not run" if why == "not run" else "failed")
+                            else "not run" if why == "not run" else "tripped" if is_tripped(why) else "failed")
                     ax.text(p, 0.02 * top, text, rotation=90, ha="center", va="bottom", fontsize=6, color="0.35")
         if not np.isfinite(values).any():
             ax.set_ylim(0.0, 1.0)
@@ -372,8 +372,10 @@ def workability_map(ds: xr.Dataset) -> Figure | None:
     p = ds["pass"].min(seeds, skipna=False) if seeds else ds["pass"]
     u = ds["max_utilisation"].max(seeds, skipna=False) if seeds else ds["max_utilisation"]
     gov = ds["governing_criterion"]
+    trip = gov == TRIP_CRITERION
     if seeds:
         gov = gov.isel({d: 0 for d in seeds})
+        trip = trip.any(seeds)
     others = [d for d in p.dims if d not in (SEA_HEIGHT_KEY, SEA_PERIOD_KEY)]
     combos = list(np.ndindex(*[ds.sizes[d] for d in others])) if others else [()]
     n = len(combos)
@@ -387,6 +389,7 @@ def workability_map(ds: xr.Dataset) -> Figure | None:
         pp = p.isel(sel).sortby(SEA_HEIGHT_KEY).sortby(SEA_PERIOD_KEY).transpose(SEA_HEIGHT_KEY, SEA_PERIOD_KEY)
         uu = u.isel(sel).sortby(SEA_HEIGHT_KEY).sortby(SEA_PERIOD_KEY).transpose(SEA_HEIGHT_KEY, SEA_PERIOD_KEY)
         gg = gov.isel(sel).sortby(SEA_HEIGHT_KEY).sortby(SEA_PERIOD_KEY).transpose(SEA_HEIGHT_KEY, SEA_PERIOD_KEY)
+        tt = trip.isel(sel).sortby(SEA_HEIGHT_KEY).sortby(SEA_PERIOD_KEY).transpose(SEA_HEIGHT_KEY, SEA_PERIOD_KEY)
         heights = pp[SEA_HEIGHT_KEY].values.astype(float)
         periods = pp[SEA_PERIOD_KEY].values.astype(float)
         ax.set_facecolor(_NONE)
@@ -396,6 +399,8 @@ def workability_map(ds: xr.Dataset) -> Figure | None:
             for j, t in enumerate(periods):
                 if np.isfinite(uu.values[i, j]):
                     label = f"{100 * uu.values[i, j]:.0f} %\n{_criterion_short(str(gg.values[i, j]))}"
+                elif bool(tt.values[i, j]):
+                    label = "drive\ntrip"
                 elif pp.values[i, j] == 0:
                     label = "failed\nrun"
                 else:
@@ -526,7 +531,8 @@ def utilisation_overview(ds: xr.Dataset) -> Figure | None:
     for i in range(len(names)):
         for j in range(len(cols)):
             text = f"{100 * u[i, j]:.0f}" if np.isfinite(u[i, j]) else (
-                "skipped" if reasons[i].startswith("skipped") else "failed" if reasons[i] != "not run" else "–")
+                "skipped" if reasons[i].startswith("skipped") else "–" if reasons[i] == "not run"
+                else "tripped" if is_tripped(reasons[i]) else "failed")
             ax.text(j, i, text, ha="center", va="center", fontsize=6)
     ax.set_xticks(range(len(cols)), [metric_label(c[len("utilisation_"):]) for c in cols], rotation=20, ha="right")
     ax.set_yticks(range(len(names)), names)

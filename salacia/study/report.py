@@ -43,6 +43,8 @@ __all__ = ["build_report", "write_report", "ReportResult", "REPORT_NAME"]
 REPORT_NAME = "report.html"
 FIGURE_DPI = 110
 #: short headings of the case table's utilisation columns
+#: a case's status in the tables, in the order they are counted (`_case_rows`)
+STATUSES = ("pass", "fail", "tripped", "failed run", "skipped", "not run")
 _SHORT = {"q2_max": "q² chord", "peak_pinion_force_N": "pinion force", "peak_torque_over_breakdown":
           "torque / breakdown", "peak_seabed_vertical_N": "seabed force", "rack_phase_difference_max_m": "RPD",
           "peak_impact_velocity_m_s": "impact velocity"}
@@ -189,6 +191,8 @@ def _case_rows(ds: xr.Dataset) -> list[dict]:
             status = "not run"
         elif complete == 1.0:
             status = "pass" if passed == 1.0 else "fail"
+        elif "tripped" in ds and float(ds["tripped"].values[idx]) == 1.0:
+            status = "tripped"
         else:
             status = "failed run"
         axes = []
@@ -214,7 +218,8 @@ def _cases_section(ds: xr.Dataset, rows: list[dict]) -> str:
     body = []
     for r in rows:
         idx = r["idx"]
-        cls = {"pass": "pass", "fail": "fail", "failed run": "fail", "skipped": "skipped"}.get(r["status"], "notrun")
+        cls = {"pass": "pass", "fail": "fail", "tripped": "fail", "failed run": "fail",
+               "skipped": "skipped"}.get(r["status"], "notrun")
         name = ",<wbr>".join(_e(part) for part in r["name"].split(","))  # break lines after the commas
         cells = [f"<td class='case'><code>{name}</code></td>"] + [f"<td>{_e(a)}</td>" for a in r["axes"]]
         if extra:
@@ -229,10 +234,12 @@ def _cases_section(ds: xr.Dataset, rows: list[dict]) -> str:
             klass = "" if not math.isfinite(u) else (" over" if u > 1.0 else " under")
             cells.append(f"<td class='num{klass}'>{_pct(u)}</td>")
         body.append(f"<tr class='{cls}'>" + "".join(cells) + "</tr>")
-    counts = {s: sum(1 for r in rows if r["status"] == s) for s in ("pass", "fail", "failed run", "skipped", "not run")}
+    counts = {s: sum(1 for r in rows if r["status"] == s) for s in STATUSES}
     summary = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
     return (f"<h2 id='cases'>Cases</h2><p>{len(rows)} cases: {_e(summary)}.  Status: <i>pass</i> / <i>fail</i> "
-            "(completed, criteria met / exceeded), <i>failed run</i> (the run did not complete), <i>skipped</i>, "
+            "(completed, criteria met / exceeded), <i>tripped</i> (the drives' protection stopped the run: the "
+            "case fails; its utilisations are those of its peaks up to the trip), <i>failed run</i> (the run did "
+            "not complete), <i>skipped</i>, "
             "<i>not run</i>.  Utilisation columns: metric / the case's limit (criteria above).</p>"
             "<div class='wide'><table id='case-table'>" + head + "".join(body) + "</table></div>")
 
@@ -307,13 +314,14 @@ def _figures_section(ds: xr.Dataset) -> tuple[str, list[str]]:
 
 
 def _problems_section(rows: list[dict]) -> str:
-    bad = [r for r in rows if r["status"] in ("failed run", "skipped", "not run")]
+    bad = [r for r in rows if r["status"] in ("tripped", "failed run", "skipped", "not run")]
     body = "".join(f"<tr><td><code>{_e(r['name'])}</code></td><td>{_e(r['status'])}</td><td>{_e(r['reason'])}</td></tr>"
                    for r in bad)
     if not bad:
-        return ("<h2 id='problems'>Failed and skipped cases</h2><p>None: every case of the study ran to "
-                "completion.</p>")
-    return ("<h2 id='problems'>Failed and skipped cases</h2><table id='problem-table'><tr><th>case</th><th>status"
+        return ("<h2 id='problems'>Tripped, failed and skipped cases</h2><p>None: every case of the study ran "
+                "to completion.</p>")
+    return ("<h2 id='problems'>Tripped, failed and skipped cases</h2><table id='problem-table'><tr><th>case</th>"
+            "<th>status"
             "</th><th>why</th></tr>" + body + "</table>")
 
 
@@ -343,7 +351,7 @@ def build_report(ds: xr.Dataset, study_dir: str | Path = ".") -> tuple[str, list
     study_dir = Path(study_dir)
     rows = _case_rows(ds)
     figures_html, names = _figures_section(ds)
-    counts = {s: sum(1 for r in rows if r["status"] == s) for s in ("pass", "fail", "failed run", "skipped", "not run")}
+    counts = {s: sum(1 for r in rows if r["status"] == s) for s in STATUSES}
     chips = "".join(f"<span>{_e(s)}: <b>{n}</b></span>" for s, n in counts.items())
     if "workable_fraction" in ds and ds["workable_fraction"].size == 1:
         chips += f"<span>workable: <b>{_pct(float(ds['workable_fraction'].values))}</b> of the time</span>"
@@ -359,7 +367,7 @@ def build_report(ds: xr.Dataset, study_dir: str | Path = ".") -> tuple[str, list
         "<p class='note'>Contents: <a href='#definition'>definition</a> · <a href='#criteria'>criteria</a> · "
         "<a href='#cases'>cases</a> · " + ("<a href='#workability'>workability</a> · " if "allowable_wave_height"
                                             in ds else "")
-        + "<a href='#figures'>figures</a> · <a href='#problems'>failed and skipped cases</a></p>",
+        + "<a href='#figures'>figures</a> · <a href='#problems'>tripped, failed and skipped cases</a></p>",
         _definition(ds, study_dir),
         _criteria_section(ds),
         _cases_section(ds, rows),

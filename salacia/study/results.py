@@ -30,7 +30,8 @@ import numpy as np
 from salacia.study.definition import TIMING_KEYS, Criterion, Study, metric_units, summary_metric_names
 
 __all__ = [
-    "CaseOutcome", "study_dataset", "evaluate_criteria", "workability", "workability_governing",
+    "CaseOutcome", "TRIP_PREFIX", "TRIP_CRITERION", "is_tripped", "study_dataset", "evaluate_criteria",
+    "workability", "workability_governing",
     "scatter_dataset", "write_dataset_atomic", "SEA_HEIGHT_KEY", "SEA_PERIOD_KEY", "SEA_STATE_AXES",
     "sea_state_axes", "seed_dims",
 ]
@@ -43,6 +44,19 @@ SEA_STATE_AXES = ((SEA_HEIGHT_KEY, SEA_PERIOD_KEY), ("sea.significantWaveHeight"
 
 # =========================================================================== study.nc
 
+
+
+#: ``stop_reason`` of a run that the drives' protection stopped (`salacia.runner`): a physical
+#: outcome of the case (an overtorque, overcurrent, overspeed or DC-link trip), not a failure
+#: of the simulation.  The study keeps such a case as finished, ``tripped``.
+TRIP_PREFIX = "drive trip: "
+#: the governing criterion of a tripped case
+TRIP_CRITERION = "drive_trip"
+
+
+def is_tripped(stop_reason: str) -> bool:
+    """Whether a case's ``stop_reason`` is a drive trip (`TRIP_PREFIX`)."""
+    return str(stop_reason).startswith(TRIP_PREFIX)
 
 
 @dataclass(frozen=True)
@@ -71,6 +85,16 @@ class CaseOutcome:
     def failed(cls, case: str, reason: str) -> "CaseOutcome":
         return cls(case=case, complete=False, stop_reason=reason)
 
+    @property
+    def tripped(self) -> bool:
+        """The drives' protection stopped the run (`is_tripped`): finished, and failing."""
+        return not self.complete and is_tripped(self.stop_reason)
+
+    @property
+    def finished(self) -> bool:
+        """Complete or tripped: the case has its answer (a resume keeps it)."""
+        return self.complete or self.tripped
+
 
 def study_dataset(study: Study, outcomes: Mapping[str, CaseOutcome]):
     """The study's results as an `xarray.Dataset` (written as ``study.nc``).
@@ -90,13 +114,14 @@ def study_dataset(study: Study, outcomes: Mapping[str, CaseOutcome]):
     shape = study.shape
     names = list(summary_metric_names())
     for o in outcomes.values():
-        if o.complete:
+        if o.finished:
             for k, v in o.summary.items():
                 if (k not in names and k not in TIMING_KEYS and k not in ("complete", "stop_reason")
                         and isinstance(v, (int, float)) and not isinstance(v, bool)):
                     names.append(k)
     data = {k: np.full(shape, np.nan) for k in names}
     complete = np.full(shape, np.nan)
+    tripped = np.full(shape, np.nan)
     case_name = np.full(shape, "", dtype=object)
     reason = np.full(shape, "not run", dtype=object)
     for case in study.cases:
@@ -106,8 +131,9 @@ def study_dataset(study: Study, outcomes: Mapping[str, CaseOutcome]):
             if o is None:
                 continue
             complete[pos] = 1.0 if o.complete else 0.0
+            tripped[pos] = 1.0 if o.tripped else 0.0
             reason[pos] = o.stop_reason
-            if o.complete:
+            if o.finished:  # a tripped case: its peaks up to the trip
                 for k in names:
                     v = o.summary.get(k)
                     if isinstance(v, (int, float)) and not isinstance(v, bool):
@@ -124,6 +150,8 @@ def study_dataset(study: Study, outcomes: Mapping[str, CaseOutcome]):
     for k in names:
         ds[k] = (dims, data[k], {"units": metric_units(k), "long_name": f"summary.json {k}"})
     ds["complete"] = (dims, complete, {"units": "1", "long_name": "1: case complete, 0: failed, NaN: not run or skipped"})
+    ds["tripped"] = (dims, tripped, {"units": "1", "long_name": "1: the drives' protection stopped the case (its "
+                                     "metrics are the peaks up to the trip), 0: not, NaN: not run or skipped"})
     ds["stop_reason"] = (dims, reason.astype(str), {"long_name": "why the case stopped"})
     ds = evaluate_criteria(ds, study.criteria, _case_limits(study, shape))
     allow = workability(ds)
@@ -160,7 +188,9 @@ def _case_limits(study: Study, shape: tuple[int, ...]) -> dict:
 def evaluate_criteria(ds, criteria: Sequence[Criterion], limits: Mapping[str, np.ndarray] | None = None):
     """Add ``limit_<metric>`` and ``utilisation_<metric>`` per criterion, ``max_utilisation``,
     ``margin`` (1 − max utilisation), ``governing_criterion`` and ``pass`` (1, 0, NaN not
-    run) to ``ds``.
+    run) to ``ds``.  A tripped case (``ds["tripped"]``) fails with the governing criterion
+    `TRIP_CRITERION`; its utilisations are those of its peaks up to the trip, and it has no
+    margin.
 
     ``limits``: ``{metric: array over ds's dims}``, each case's own limit (derived limits,
     `salacia.study.definition.Criterion.for_config`); default: the criterion's ``limit``
@@ -168,13 +198,14 @@ def evaluate_criteria(ds, criteria: Sequence[Criterion], limits: Mapping[str, np
     """
     complete = ds["complete"].values
     dims = ds["complete"].dims
+    tripped = ds["tripped"].values == 1.0 if "tripped" in ds else np.zeros(complete.shape, dtype=bool)
     utils = []
     for c in criteria:
         values = ds[c.metric].values
         lim = np.broadcast_to(np.asarray(limits[c.metric] if limits and c.metric in limits else c.limit,
                                          dtype=float), values.shape)
         u = np.full(values.shape, np.nan)
-        done = complete == 1.0
+        done = (complete == 1.0) | tripped  # a tripped case: utilisation of its peaks up to the trip
         for idx in zip(*np.nonzero(done)):
             u[idx] = c.utilisation(float(values[idx]), float(lim[idx]))
         unit = metric_units(c.metric)
@@ -197,14 +228,14 @@ def evaluate_criteria(ds, criteria: Sequence[Criterion], limits: Mapping[str, np
     else:
         u_max = np.where(complete == 1.0, 0.0, np.nan)
         governing = np.full(complete.shape, "", dtype=object)
-    governing = np.where(complete == 1.0, governing, "")
+    governing = np.where(complete == 1.0, governing, np.where(tripped, TRIP_CRITERION, ""))
     passed = np.where(complete == 1.0, (u_max <= 1.0).astype(float), np.where(complete == 0.0, 0.0, np.nan))
     ds["max_utilisation"] = (dims, u_max, {"units": "1", "long_name": "largest utilisation over the criteria"})
     ds["margin"] = (dims, 1.0 - u_max, {"units": "1", "long_name": "1 - max_utilisation (>= 0 passes); per "
                                         "criterion: 1 - utilisation_<metric>"})
     ds["governing_criterion"] = (dims, governing.astype(str), {"long_name": "criterion of the largest utilisation"})
     ds["pass"] = (dims, passed, {"units": "1", "long_name": "1: complete and every criterion met, "
-                                 "0: failed case or a criterion exceeded, NaN: not run or skipped"})
+                                 "0: failed or tripped case or a criterion exceeded, NaN: not run or skipped"})
     return ds
 
 
@@ -267,8 +298,8 @@ def workability_governing(ds):
     """Per period (and any other sea-state axis): what limits the allowable wave height.
 
     The governing criterion of the first failing height along the ascending heights (of
-    the seed with the largest utilisation there), ``"failed case: <reason>"`` when that
-    case did not complete, ``"none (every studied height passes)"`` when none fails, and
+    the seed with the largest utilisation there), `TRIP_CRITERION` when a seed there tripped the
+    drives, ``"failed case: <reason>"`` when that case did not complete, ``"none (every studied height passes)"`` when none fails, and
     ``"not run"`` when a case up to the first failure has not run.  None without sea-state axes.
     """
     import xarray as xr
@@ -298,9 +329,12 @@ def workability_governing(ds):
                 break
             if np.all(cell == 1.0):
                 continue
-            failed = [k for k in range(n_s) if cell[k] == 0.0 and not np.isfinite(uv[i, k, j])]
+            failed = [k for k in range(n_s) if cell[k] == 0.0 and not np.isfinite(uv[i, k, j])
+                      and gv[i, k, j] != TRIP_CRITERION]
             if failed:
                 out[j] = f"failed case: {wv[i, failed[0], j]}"
+            elif any(gv[i, k, j] == TRIP_CRITERION for k in range(n_s)):
+                out[j] = TRIP_CRITERION
             else:
                 k = int(np.nanargmax(uv[i, :, j]))
                 out[j] = str(gv[i, k, j])

@@ -11,11 +11,13 @@ existing Dask scheduler, each with `execute_case` into an ordinary run folder
 Faults and resume
 -----------------
 A case that diverges or raises is a failed case (its ``summary.json`` says
-``"complete": false`` and ``stop_reason``); the study goes on.  A worker that dies
+``"complete": false`` and ``stop_reason``); the study goes on.  A case that the drives'
+protection stops (``stop_reason`` "drive trip: ...") is ``tripped``: a physical outcome that
+fails the case (governing criterion ``drive_trip``), kept as finished like a complete one.  A worker that dies
 during a case is replaced and the case re-attempted up to ``retries`` times (Dask
 ``allowed-failures`` for the LocalCluster; ``client.submit(retries=...)`` for errors
 outside the run).  Starting the same study again resumes it: case folders whose
-``summary.json`` is complete are kept; any other case folder is moved aside to
+``summary.json`` is complete or tripped are kept; any other case folder is moved aside to
 ``<case>.failed-<n>`` (never overwritten, never deleted) and the case re-run.  The
 study folder holds ``study.lock`` (host, PID) while a client runs it: a second start
 refuses (`StudyLocked`); a lock whose process is gone is taken over.  Each running
@@ -23,8 +25,9 @@ case holds ``.running/<case>.lock`` (host, PID, worker) so that a case still run
 on a cluster after its client was killed is waited for, not run twice.
 
 ``status.json`` gives every case as ``pending``, ``running`` (from its case lock: the
-worker's address, else host:pid, and the start time), ``complete``, ``failed`` or
-``skipped``.  An output folder that cannot be created or written is refused before
+worker's address, else host:pid, and the start time), ``complete``, ``tripped``,
+``failed`` or ``skipped``, and ``wall_time_s``, the study's wall time over all its sittings
+(``sittings``: the first run and each resume).  An output folder that cannot be created or written is refused before
 anything is created (`check_study_dir`); a write that fails later (disk full) raises
 `StudyOutputError` after removing what the study created, unless a case has run there.
 """
@@ -46,7 +49,7 @@ from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 from salacia.study.definition import Study, StudyError
-from salacia.study.results import CaseOutcome, study_dataset, write_dataset_atomic
+from salacia.study.results import CaseOutcome, is_tripped, study_dataset, write_dataset_atomic
 
 log = logging.getLogger(__name__)
 
@@ -269,9 +272,15 @@ class CaseTask:
 
 
 def read_complete_summary(case_dir: Path) -> dict | None:
-    """``summary.json`` of a case folder when it says complete, else None."""
+    """``summary.json`` of a case folder when the case is finished, else None: complete, or
+    stopped by a drive trip (`salacia.study.results.is_tripped`, a physical outcome that a
+    re-run would repeat)."""
     summary = read_json_or_none(Path(case_dir) / "summary.json")
-    return summary if isinstance(summary, dict) and summary.get("complete") is True else None
+    if not isinstance(summary, dict):
+        return None
+    if summary.get("complete") is True or is_tripped(summary.get("stop_reason", "")):
+        return summary
+    return None
 
 
 def move_aside(case_dir: Path) -> Path:
@@ -306,8 +315,8 @@ def execute_case(task: CaseTask) -> CaseOutcome:
     with CaseLock(study_dir, task.case):
         done = read_complete_summary(case_dir)
         if done is not None:
-            return CaseOutcome(task.case, True, done.get("stop_reason", "completed"), done, 0.0, me,
-                               _attempts_before(case_dir) + 1, kept=True)
+            return CaseOutcome(task.case, done.get("complete") is True, done.get("stop_reason", "completed"), done,
+                               0.0, me, _attempts_before(case_dir) + 1, kept=True)
         if case_dir.exists():
             moved = move_aside(case_dir)
             log.warning("case %s: incomplete folder moved aside to %s", task.case, moved.name)
@@ -340,7 +349,11 @@ class StudyReport:
 
     @property
     def failed(self) -> tuple[str, ...]:
-        return tuple(n for n, o in self.outcomes.items() if not o.complete)
+        return tuple(n for n, o in self.outcomes.items() if not o.finished)
+
+    @property
+    def tripped(self) -> tuple[str, ...]:
+        return tuple(n for n, o in self.outcomes.items() if o.tripped)
 
     @property
     def dataset_path(self) -> Path:
@@ -492,17 +505,23 @@ def _run_study(study: Study, workers: int | None, scheduler: str | None, progres
         for case in study.cases:
             summary = read_complete_summary(d / case.name)
             if summary is not None:
-                outcomes[case.name] = CaseOutcome(case.name, True, summary.get("stop_reason", "completed"),
-                                                  summary, 0.0, "", _attempts_before(d / case.name) + 1, kept=True)
+                outcomes[case.name] = CaseOutcome(case.name, summary.get("complete") is True,
+                                                  summary.get("stop_reason", "completed"), summary, 0.0, "",
+                                                  _attempts_before(d / case.name) + 1, kept=True)
         kept = tuple(outcomes)
         pending = [c for c in study.cases if c.name not in outcomes]
         if kept:
-            echo(f"study {study.study_id}: resuming, {len(kept)} complete case(s) kept, {len(pending)} to run")
+            echo(f"study {study.study_id}: resuming, {len(kept)} finished case(s) kept, {len(pending)} to run")
         for case, why in study.skipped:
             echo(f"study {study.study_id}: case {case.name} skipped: {why}")
         mode = "serial" if (scheduler is None and workers == 1) else (
             f"scheduler {scheduler}" if scheduler else f"LocalCluster, {workers or os.cpu_count()} workers")
         status = {"executor": mode, "started": _time.time(), "cases": {}}
+        # a resumed study's wall time is that of every sitting: the earlier ones' from status.json
+        before = read_json_or_none(d / "status.json") if kept else None
+        earlier_s = float(before.get("wall_time_s", 0.0)) if isinstance(before, dict) and isinstance(
+            before.get("wall_time_s"), (int, float)) else 0.0
+        sittings = (int(before.get("sittings", 1)) if isinstance(before, dict) else 0) + 1
         running: dict = {}  # {case: lock} as last written to status.json
 
         def save() -> None:
@@ -551,7 +570,7 @@ def _run_study(study: Study, workers: int | None, scheduler: str | None, progres
                 return
             if o is not None:
                 bar.update(1)
-            n_failed = sum(1 for x in outcomes.values() if not x.complete)
+            n_failed = sum(1 for x in outcomes.values() if not x.finished)
             r = _running_count(d) if n_running is None else n_running
             bar.set_postfix_str(f"running {r}, failed {n_failed}", refresh=False)
 
@@ -574,7 +593,8 @@ def _run_study(study: Study, workers: int | None, scheduler: str | None, progres
         finally:
             if bar is not None:
                 bar.close()
-            status["wall_time_s"] = _time.perf_counter() - t0
+            status["wall_time_s"] = earlier_s + _time.perf_counter() - t0
+            status["sittings"] = sittings
             running.clear()
             # after a failed write (disk full) the first error is the one to report
             with contextlib.nullcontext() if finished else contextlib.suppress(StudyOutputError):
@@ -609,7 +629,8 @@ def _write_status(study: Study, outcomes: Mapping[str, CaseOutcome], status: dic
             cases[c.name] = _running_entry(running[c.name]) if c.name in running else {"status": "pending"}
             continue
         cases[c.name] = {
-            "status": "complete" if o.complete else "failed", "stop_reason": o.stop_reason,
+            "status": "complete" if o.complete else "tripped" if o.tripped else "failed",
+            "stop_reason": o.stop_reason,
             "kept": o.kept, "attempt": o.attempt, "worker": o.worker, "wall_time_s": o.wall_time_s,
             "run_wall_time_s": o.summary.get("wall_time_s"), "simulated_per_wall": o.summary.get("simulated_per_wall")}
     for c, why in study.skipped:
