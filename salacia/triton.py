@@ -171,7 +171,8 @@ def advance_mechanics(y, t0, t1, tau_samples, dt_s, history, h, rtol, atol, h_mi
     The wave excitation is summed over its components once per piece of the window, not
     per stage (`hull.excitation_window`: cubic Hermite pieces of at most `FAST_WINDOW`,
     exact at their knots, within 3e-11 of the force between them).  Error norm and step
-    control as SciPy's RK45 (rms norm, safety 0.9, factor in [0.2, 10]).  Returns ``(y, history, h, status, n_steps, n_rejected, f1)``, ``f1`` the
+    control as SciPy's RK45 (rms norm, safety 0.9, factor in [0.2, 10]).  Returns
+    ``(y, history, h, status, n_steps, n_rejected, f1)``, ``f1`` the
     derivative at the end with the torque ``tau_samples[-1]`` (the last accepted step's
     FSAL stage); status 0 ok, 1 step below ``h_min``, 2 non-finite state.
     """

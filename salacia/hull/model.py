@@ -1047,17 +1047,13 @@ def hull_excitation_at(t, f_re, f_im, amplitude, omega, alpha, ramp_time):
     """`hull_excitation_kernel` at one time ``t`` [s] (float) for n components
     (``f_re``/``f_im`` (n, 6), ``amplitude``/``omega``/``alpha`` (n,)): array (6,) [N, N m].
 
-    The right-hand side's form (`salacia.plant.mechanics_rhs` calls it, compiled); one
-    regular wave is n = 1."""
-    ramp = 1.0
-    tc = max(t, 0.0)  # as the vectorised kernel: no excitation before t = 0 only with a ramp
-    if tc < ramp_time:
-        ramp = 0.5 * (1.0 - math.cos(math.pi * tc / ramp_time))
-    f = np.zeros(6)
-    for n in range(amplitude.shape[0]):
-        phase = omega[n] * t + alpha[n]
-        f += amplitude[n] * ramp * (f_re[n] * math.cos(phase) - f_im[n] * math.sin(phase))
-    return f
+    One draught set of `hull_excitation_sets_at` (which the compiled right-hand side calls);
+    one regular wave is n = 1."""
+    n = amplitude.shape[0]
+    f, _ = hull_excitation_sets_at(t, np.ascontiguousarray(f_re).reshape((1, n, 6)),
+                                   np.ascontiguousarray(f_im).reshape((1, n, 6)), amplitude, omega, alpha,
+                                   ramp_time)
+    return f[0]
 
 
 #: The excitation's cubic Hermite pieces (`excitation_window`) span at most this phase of the

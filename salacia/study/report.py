@@ -42,9 +42,9 @@ __all__ = ["build_report", "write_report", "ReportResult", "REPORT_NAME"]
 
 REPORT_NAME = "report.html"
 FIGURE_DPI = 110
-#: short headings of the case table's utilisation columns
 #: a case's status in the tables, in the order they are counted (`_case_rows`)
 STATUSES = ("pass", "fail", "tripped", "failed run", "skipped", "not run")
+#: short headings of the case table's utilisation columns
 _SHORT = {"q2_max": "q² chord", "peak_pinion_force_N": "pinion force", "peak_torque_over_breakdown":
           "torque / breakdown", "peak_seabed_vertical_N": "seabed force", "rack_phase_difference_max_m": "RPD",
           "peak_impact_velocity_m_s": "impact velocity"}

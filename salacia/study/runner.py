@@ -13,7 +13,8 @@ Faults and resume
 A case that diverges or raises is a failed case (its ``summary.json`` says
 ``"complete": false`` and ``stop_reason``); the study goes on.  A case that the drives'
 protection stops (``stop_reason`` "drive trip: ...") is ``tripped``: a physical outcome that
-fails the case (governing criterion ``drive_trip``), kept as finished like a complete one.  A worker that dies
+fails the case (governing criterion ``drive_trip``), kept as finished like a complete one.
+A worker that dies
 during a case is replaced and the case re-attempted up to ``retries`` times (Dask
 ``allowed-failures`` for the LocalCluster; ``client.submit(retries=...)`` for errors
 outside the run).  Starting the same study again resumes it: case folders whose
@@ -27,8 +28,8 @@ on a cluster after its client was killed is waited for, not run twice.
 ``status.json`` gives every case as ``pending``, ``running`` (from its case lock: the
 worker's address, else host:pid, and the start time), ``complete``, ``tripped``,
 ``failed`` or ``skipped``, and ``wall_time_s``, the study's wall time over all its sittings
-(``sittings``: the first run and each resume).  An output folder that cannot be created or written is refused before
-anything is created (`check_study_dir`); a write that fails later (disk full) raises
+(``sittings``: the first run and each resume).  An output folder that cannot be created or
+written is refused before anything is created (`check_study_dir`); a write that fails later (disk full) raises
 `StudyOutputError` after removing what the study created, unless a case has run there.
 """
 
@@ -283,6 +284,13 @@ def read_complete_summary(case_dir: Path) -> dict | None:
     return None
 
 
+def _kept_outcome(case: str, summary: dict, worker: str, case_dir: Path) -> CaseOutcome:
+    """The outcome of a case already finished in ``case_dir`` (`read_complete_summary`'s
+    ``summary``): kept, not run again."""
+    return CaseOutcome(case, summary.get("complete") is True, summary.get("stop_reason", "completed"), summary,
+                       0.0, worker, _attempts_before(case_dir) + 1, kept=True)
+
+
 def move_aside(case_dir: Path) -> Path:
     """Rename an incomplete case folder to ``<case>.failed-<n>`` (n = 1, 2, … the first free)."""
     case_dir = Path(case_dir)
@@ -315,8 +323,7 @@ def execute_case(task: CaseTask) -> CaseOutcome:
     with CaseLock(study_dir, task.case):
         done = read_complete_summary(case_dir)
         if done is not None:
-            return CaseOutcome(task.case, done.get("complete") is True, done.get("stop_reason", "completed"), done,
-                               0.0, me, _attempts_before(case_dir) + 1, kept=True)
+            return _kept_outcome(task.case, done, me, case_dir)
         if case_dir.exists():
             moved = move_aside(case_dir)
             log.warning("case %s: incomplete folder moved aside to %s", task.case, moved.name)
@@ -505,9 +512,7 @@ def _run_study(study: Study, workers: int | None, scheduler: str | None, progres
         for case in study.cases:
             summary = read_complete_summary(d / case.name)
             if summary is not None:
-                outcomes[case.name] = CaseOutcome(case.name, summary.get("complete") is True,
-                                                  summary.get("stop_reason", "completed"), summary, 0.0, "",
-                                                  _attempts_before(d / case.name) + 1, kept=True)
+                outcomes[case.name] = _kept_outcome(case.name, summary, "", d / case.name)
         kept = tuple(outcomes)
         pending = [c for c in study.cases if c.name not in outcomes]
         if kept:
@@ -518,7 +523,7 @@ def _run_study(study: Study, workers: int | None, scheduler: str | None, progres
             f"scheduler {scheduler}" if scheduler else f"LocalCluster, {workers or os.cpu_count()} workers")
         status = {"executor": mode, "started": _time.time(), "cases": {}}
         # a resumed study's wall time is that of every sitting: the earlier ones' from status.json
-        before = read_json_or_none(d / "status.json") if kept else None
+        before = read_json_or_none(d / "status.json")
         earlier_s = float(before.get("wall_time_s", 0.0)) if isinstance(before, dict) and isinstance(
             before.get("wall_time_s"), (int, float)) else 0.0
         sittings = (int(before.get("sittings", 1)) if isinstance(before, dict) else 0) + 1
