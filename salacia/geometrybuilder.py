@@ -124,8 +124,8 @@ class Model(LegInstance):
     machine : `machine.MachineParameters` of every jacking machine.
     control : `salacia.drives.control.controllers.ControlParameters` of the run (``[control]``).
     drives : `salacia.drives.control.controllers.DrivePlant`, what the controller drives.
-    dc_link : `salacia.drives.dclink.DcLinkParameters` of the shared bus (``[inverter]
-        dcLink = chopper``; None: an ideal bus).
+    dc_link : `salacia.drives.dclink.DcLinkParameters` of the shared bus
+        (``[inverter] dcLink = chopper``; None: an ideal bus).
 
     The static part (with ``drives``) depends on `static_model_inputs` of ``cfg`` alone;
     `for_run` gives the model of a config that differs only in the rest (``control`` and

@@ -187,3 +187,21 @@ def test_every_generated_block_is_in_the_file_its_tool_writes():
     assert not missing, missing
     assert readme_block.target("results-table") == ROOT / "README.md"
     assert readme_block.target("energy-table", "other.md") == Path("other.md")
+
+
+def test_docstring_shapes_become_literals_so_sphinx_makes_no_links_of_their_symbols():
+    """A shape in a numpydoc type, ``(n_p, 3)``, is made an inline literal before napoleon reads
+    it: Sphinx makes a cross-reference of every word of a plain type, and ``n_p`` names
+    attributes of two namedtuples (an ambiguous link).  Prose and literals are left alone."""
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    try:
+        import salacia_docs
+    finally:
+        sys.path.pop(0)
+    shape = salacia_docs._shape_literals
+    assert shape("    theta_p, omega_p : (n_p,) arrays") == "    theta_p, omega_p : ``(n_p,)`` arrays"
+    assert shape("pinion_r : (n_p, 3) array") == "pinion_r : ``(n_p, 3)`` array"
+    assert shape("k_g : float or (n_p,)") == "k_g : float or ``(n_p,)``"
+    assert shape("x : see ``(a, b)`` and (n,)") == "x : see ``(a, b)`` and ``(n,)``"
+    assert shape("plain prose (a, b) is not a field") == "plain prose (a, b) is not a field"
+    assert shape("f : float (1/s)") == "f : float (1/s)"

@@ -383,8 +383,26 @@ def _design_roles(line: str) -> str:
     return _DESIGN_CITATION.sub(one, line)
 
 
+# "name : (n_p, 3) array" in a numpydoc section: the shape, outside literals and roles
+_FIELD_TYPE = re.compile(r"^(\s*[\w*, ]+ : )(.*)$")
+_SHAPE = re.compile(r"(``.*?``|`[^`]*`)|(\((?:[\w.+\-]+, ?)+[\w.+\-]*\))")
+
+
+def _shape_literals(line: str) -> str:
+    """A shape in a parameter's type, ``(n_p, 3)``, → an inline literal.
+
+    Sphinx turns every word of a plain-text type into a cross-reference; a shape's symbol
+    such as ``n_p`` would then link to whichever attribute bears that name.  A type with a
+    literal in it is kept as written (no links made from it)."""
+    m = _FIELD_TYPE.match(line)
+    if m is None:
+        return line
+    head, spec = m.groups()
+    return head + _SHAPE.sub(lambda s: s.group(1) or f"``{s.group(2)}``", spec)
+
+
 def process_docstring(app, what, name, obj, options, lines) -> None:
-    lines[:] = [_design_roles(_escape_pipes(line)) for line in lines]
+    lines[:] = [_design_roles(_shape_literals(_escape_pipes(line))) for line in lines]
 
 
 class _DocstringMarkupFilter(logging.Filter):
@@ -422,9 +440,12 @@ def _install_filter(app) -> None:
 
 
 def build_finished(app, exception) -> None:
-    if exception is not None or not _FILTER.held:
+    if exception is not None:
         return
     out = Path(app.outdir) / "docstring-markup.txt"
+    if not _FILTER.held:
+        out.unlink(missing_ok=True)  # an earlier build's list no longer holds
+        return
     out.write_text("\n".join(_FILTER.held) + "\n", encoding="utf-8")
     log.info("salacia_docs: %d markup problem(s) in salacia docstrings, not counted as warnings: %s",
              len(_FILTER.held), out)
