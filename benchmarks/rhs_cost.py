@@ -85,7 +85,7 @@ def main(argv=None) -> int:
     def contacts(n):
         s = 0.0
         for _ in range(n):
-            s += plant.leg_interface_forces(qn, vn, hq, hv, th_p, om_p, lg.iargs)[1][0]
+            s += plant.leg_interface_forces(qn, vn, hq, hv, th_p, om_p, lg.interface)[1][0]
         return s
 
     @nb.njit

@@ -110,7 +110,7 @@ LegMonitor.__doc__ = """What the tracker needs of one leg beyond its `plant.LegA
 def leg_monitor(leg_model, basis) -> LegMonitor:
     """`LegMonitor` of one leg (`geometrybuilder.LegInstance`) in its `plant.LegBasis`."""
     g = leg_model.geometry
-    chord = np.flatnonzero(g.element_type == 0)
+    chord = np.flatnonzero(g.element_type == leg.CHORD)
     el = g.elements[chord]
     ea = leg_model.ea_element[chord]
     T = basis.T
@@ -154,7 +154,7 @@ def track_step(t, y, history, P, monitors, ext):
         th_p = y[o.pinion_angle + p0:o.pinion_angle + p0 + n_p]
         om_p = y[o.pinion_speed + p0:o.pinion_speed + p0 + n_p]
         _, _, F_rack, F_guide, cs = leg_interface_forces(q.reshape((lg.n_nodes, 6)), v.reshape((lg.n_nodes, 6)),
-                                                         hq, hv, th_p, om_p, lg.iargs)
+                                                         hq, hv, th_p, om_p, lg.interface)
         F_sb, M_sb, pen = spudcan_reaction(q, v, history[k], lg)
         # seabed: penetration, reactions, contact episodes
         _raise(ext, k, PEAK_PENETRATION, pen, t)
@@ -189,8 +189,7 @@ def track_step(t, y, history, P, monitors, ext):
         # (the right-hand side's `plant._leg_rhs` terms), trapezoid since the last step
         p_gear = 0.0
         if lg.eta_gear < 1.0:  # a lossless gearbox (the default) has no friction to book
-            slope = rack_slope_nb(q.reshape((lg.n_nodes, 6)), th_p, lg.iargs.chord_nodes, lg.iargs.chord_node_z,
-                                   lg.iargs.pinion_chord, lg.iargs.pinion_z0, lg.iargs.r_p)
+            slope = rack_slope_nb(q.reshape((lg.n_nodes, 6)), th_p, lg.interface)
             tau_fric = gear_friction_nb(lg.r_pinion * (1.0 + slope) * F_rack, om_p, lg.eta_gear,
                                          jacking.GEAR_FRICTION_SMOOTHING_SPEED)
             p_gear = -np.sum(tau_fric * om_p)

@@ -59,7 +59,7 @@ class LegInstance:
     f_leg_static : (n_dof,) gravity (+ buoyancy) on the leg [N, N m].
     m_leg : leg steel + spudcan mass [kg].
     jacking_params, guide_params, house : jack house parameters and contact points.
-    interface_args : `jacking.InterfaceArgs`, the trailing arguments of `jacking.interface_forces`.
+    interface_arrays : `jacking.InterfaceArrays`, the compiled arguments of `jacking.interface_forces`.
     K_interface : linearised interface stiffness on the leg DOFs (eigen-analysis).
     seabed_params : `seabed.SeabedParams` of the soil under this leg.
     hanging : `jack_house_linear.HangingState`, the leg hanging in its pinions at t = 0.
@@ -83,7 +83,7 @@ class LegInstance:
     jacking_params: jacking.JackingParameters
     guide_params: jacking.GuideParameters
     house: jacking.JackHouse
-    interface_args: jacking.InterfaceArgs
+    interface_arrays: jacking.InterfaceArrays
     K_interface: sp.csr_matrix
     seabed_params: seabed.SeabedParams
     hanging: jack_house_linear.HangingState
@@ -514,7 +514,7 @@ def _leg_instance(cfg: Config, fe, geometry: leg.LegGeometry, z_h: float, seabed
         M_leg = (M_leg + M_added).tocsr()
 
     chord_node_z = geometry.nodes[geometry.chord_nodes, 2]
-    interface_args = jacking.kernel_arguments(jp, gp, house, geometry.chord_nodes, chord_node_z)
+    interface_arrays = jacking.interface_arrays(jp, gp, house, geometry.chord_nodes, chord_node_z)
 
     hanging = _hanging_state(cfg, K_leg, f_static, geometry, jp, gp, house)
     # gravity's geometric stiffness: the P-delta K_G of the hanging state's
@@ -527,7 +527,7 @@ def _leg_instance(cfg: Config, fe, geometry: leg.LegGeometry, z_h: float, seabed
     sections = leg.element_sections(leg_params, geometry)
     return LegInstance(leg_params=leg_params, geometry=geometry, K_leg=K_leg, M_leg=M_leg, f_leg_static=f_static,
                        m_leg=m_leg, jacking_params=jp, guide_params=gp, house=house,
-                       interface_args=interface_args, K_interface=K_interface, seabed_params=seabed_params,
+                       interface_arrays=interface_arrays, K_interface=K_interface, seabed_params=seabed_params,
                        hanging=hanging, ea_element=sections.E * sections.A, K_geometric=K_geometric,
                        M_added=M_added, hydro=hydro, morison=morison, spudcan_hydro=spud_hydro,
                        rigid_body_damping=cfg.leg.rigid_body_rayleigh_damping)

@@ -43,10 +43,12 @@ __all__ = ["STATE_BLOCKS", "StateLayout", "state_layout", "StateOffsets", "LegBa
            "mechanics_rhs", "mechanics_rhs_excited", "excitation_window_nb", "excitation_at_knots_nb",
            "full_rhs", "updated_histories", "initial_history", "observed_leg_state",
            "leg_interface_forces", "leg_interface_at", "spudcan_reaction", "spudcan_positions",
+           "contact_range", "contact_rows",
            "initial_state", "mechanical_energy", "leg_hydro_loads"]
 
 # compiled copies of the sub-models' plain-array kernels (they stay callable from Python)
-_interface_nb = nb.njit(cache=True)(jacking.interface_forces)
+#: `jacking.interface_forces` compiled: (leg_q, leg_v, hull_q, hull_v, θ_p, ω_p, `jacking.InterfaceArrays`)
+leg_interface_forces = nb.njit(cache=True)(jacking.interface_forces)
 rack_slope_nb = nb.njit(cache=True)(jacking.rack_slope)
 _guide_slope_nb = nb.njit(cache=True)(jacking.guide_slope)
 _drive_torques_nb = nb.njit(cache=True)(jacking.drivetrain_torques)
@@ -282,8 +284,8 @@ set's first state."""
 
 LegArrays = namedtuple("LegArrays", [
     "x0", "n_x", "p0", "n_p", "n_nodes", "spud6", "obs_dof", "T_obs", "T_obs_t", "omega2", "damp", "g_x",
-    "spud_obs", "z_tip_ref", "spud_arm", "iargs", "sargs", "hargs", "k_gear", "c_gear", "n_gear", "r_pinion", "J_pinion",
-    "J_rotor", "eta_gear", "tau_loss", "hydro_on", "hydro", "yield_on", "yargs", "ycv"])
+    "spud_obs", "z_tip_ref", "spud_arm", "interface", "seabed", "k_gear", "c_gear", "n_gear", "r_pinion", "J_pinion",
+    "J_rotor", "eta_gear", "tau_loss", "hydro_on", "hydro", "yield_on", "yield_surface"])
 LegArrays.__doc__ = """One leg instance for the compiled right-hand side.
 
 ``x0``/``n_x``: its coordinates' offset and count within the ``leg_x``/``leg_v`` blocks;
@@ -292,15 +294,16 @@ LegArrays.__doc__ = """One leg instance for the compiled right-hand side.
 the observed DOFs and their basis rows; ``omega2`` ω² [1/s²], ``damp`` modal damping [1/s],
 ``g_x`` static load in leg coordinates; ``spud_obs`` (6,) the spudcan DOFs' positions in
 ``obs_dof``; ``z_tip_ref`` spudcan tip height at q = 0 [m]; ``spud_arm`` the node's height
-above the tip, where the soil reaction acts (`seabed.SeabedParams.arm`) [m]; ``iargs`` `jacking.InterfaceArgs`,
-``sargs``/``hargs`` the seabed law's arguments (`seabed.SeabedParams`); drivetrain
+above the tip, where the soil reaction acts (`seabed.SeabedParams.arm`) [m]; ``interface`` `jacking.InterfaceArrays`,
+``seabed`` the seabed law's `seabed.SeabedArrays`; drivetrain
 (docs/theory/jack-house.md, `jacking.JackingParameters`' names): ``k_gear`` [N m/rad], ``c_gear``
 [N m s/rad], ``n_gear`` [-], ``r_pinion`` [m], ``J_pinion``, ``J_rotor`` [kg m²];
 losses: ``eta_gear`` the gearbox efficiency (`jacking.gear_friction_torque`), ``tau_loss``
 [N m] the machines' shaft loss torque (`machine.shaft_loss_torque`);
 ``hydro_on`` (``[leg] hydrodynamics = morison``) and ``hydro`` its `HydroArrays` (empty
-arrays when off); ``yield_on`` (``[seabed] model = yield_surface``) and ``yargs`` the
-arguments of `seabed_yield.yield_surface_reaction` (built for every law)."""
+arrays when off); ``yield_on`` (``[seabed] model = yield_surface``) and ``yield_surface`` the
+`seabed_yield.YieldSurfaceArrays` of `seabed_yield.yield_surface_reaction_damped` (built for
+every law)."""
 
 HydroArrays = namedtuple("HydroArrays", [
     "T_hyd", "cols", "ref", "end_a", "end_b", "axis", "length", "diameter", "cd", "cm", "s_gauss", "w_gauss",
@@ -387,6 +390,36 @@ def spudcan_positions(obs_dof, spudcan_node: int) -> np.ndarray:
     return np.array([pos[6 * spudcan_node + k] for k in range(6)], dtype=np.int64)
 
 
+def contact_range(leg_model, theta_p) -> tuple[float, float]:
+    """Lowest and highest material coordinate [m] of the leg's pinion and guide contacts at
+    pinion angles ``theta_p`` [rad] (s = z_P0 + r_p θ_p, guides at the mean angle, eq. 2.16)."""
+    house, r_p = leg_model.house, leg_model.jacking_params.r_pinion
+    s = np.concatenate((house.pinion_z0 + r_p * theta_p, house.guide_z0 + r_p * np.mean(theta_p)))
+    return float(s.min()), float(s.max())
+
+
+def contact_rows(leg_model, basis: LegBasis, theta_p) -> tuple[dict, tuple[float, float]]:
+    """The rows of the leg's basis the right-hand side reads at pinion angles ``theta_p``:
+    the chord nodes within two chord elements of the contacts (their u, v, w) and the spudcan
+    node (6 DOF), as the `LegArrays` fields ``obs_dof``, ``T_obs``, ``T_obs_t``, ``spud_obs``.
+
+    Also returns the band (lo, hi) [m] of material coordinate the contacts may reach before the
+    set has to move (one element inside its edges): the interface forces act on the nodes
+    bracketing each contact only, so rows outside the set carry no force."""
+    g = leg_model.geometry
+    z = g.nodes[g.chord_nodes, 2]
+    h_el = float(np.max(np.diff(z, axis=1)))
+    s_lo, s_hi = contact_range(leg_model, theta_p)
+    lo, hi = s_lo - 2.0 * h_el, s_hi + 2.0 * h_el
+    nodes = np.sort(g.chord_nodes[(z >= lo) & (z <= hi)])
+    dofs = np.concatenate([6 * nodes + j for j in range(3)] + [6 * g.spudcan_node + np.arange(6)])
+    dofs = np.unique(dofs).astype(np.int64)
+    T_obs = np.ascontiguousarray(basis.T[dofs])
+    rows = dict(obs_dof=dofs, T_obs=T_obs, T_obs_t=np.ascontiguousarray(T_obs.T),
+                spud_obs=spudcan_positions(dofs, g.spudcan_node))
+    return rows, (lo + h_el, hi - h_el)
+
+
 def _hydro_arrays(leg_model, basis: LegBasis, waves=None, ramp: float = 0.0) -> tuple[bool, HydroArrays]:
     """(``hydro_on``, `HydroArrays`) of one leg (`leg_hydro`); ``waves`` the run's
     `leg_hydro.WaveComponents` (None: still water), ``ramp`` [s] the excitation ramp."""
@@ -452,14 +485,12 @@ def _leg_arrays(leg_model, basis: LegBasis, layout: StateLayout, k: int, a0: flo
         g_x=np.ascontiguousarray(basis.T.T @ leg_model.f_leg_static),
         spud_obs=spudcan_positions(basis.obs_dof, g.spudcan_node),
         z_tip_ref=float(leg_model.seabed_params.z_tip_reference), spud_arm=float(leg_model.seabed_params.arm),
-        iargs=leg_model.interface_args, sargs=leg_model.seabed_params.kernel_args(),
-        hargs=leg_model.seabed_params.history_args(),
+        interface=leg_model.interface_arrays, seabed=leg_model.seabed_params.arrays(),
         k_gear=float(jp.k_gear), c_gear=float(jp.c_gear), n_gear=float(jp.n_gear),
         r_pinion=float(jp.r_pinion), J_pinion=float(jp.J_pinion), J_rotor=float(jp.J_rotor),
         eta_gear=float(jp.eta_gear), tau_loss=float(loss_torque), hydro_on=hydro_on, hydro=hydro,
         yield_on=leg_model.seabed_params.law == seabed.LAW_YIELD_SURFACE,
-        yargs=leg_model.seabed_params.yield_args(),
-        ycv=float(leg_model.seabed_params.yield_surface.c_v))
+        yield_surface=leg_model.seabed_params.yield_arrays())
 
 
 def state_layout(model, bases) -> StateLayout:
@@ -535,15 +566,6 @@ def observed_leg_state(x, xd, lg):
 
 
 @nb.njit(cache=True)
-def leg_interface_forces(qn, vn, hq, hv, th_p, om_p, ia):
-    """`jacking.interface_forces` with its `jacking.InterfaceArgs` by name (numba does not
-    star-unpack a namedtuple)."""
-    return _interface_nb(qn, vn, hq, hv, th_p, om_p, ia.chord_nodes, ia.chord_node_z, ia.pinion_chord,
-                         ia.pinion_r, ia.pinion_z0, ia.guide_chord, ia.guide_r, ia.guide_z0, ia.r_p, ia.k_mesh,
-                         ia.eps_mesh, ia.n_teeth, ia.c_mesh, ia.backlash, ia.k_guide, ia.c_guide, ia.clearance)
-
-
-@nb.njit(cache=True)
 def spudcan_reaction(q, v, history, lg):
     """The seabed's reaction on leg ``lg``'s spudcan from the leg's DOF vectors ``q``, ``v``
     (6 n_nodes,): force (3,) [N], moment (2,) [N m] at the node, penetration [m].
@@ -558,11 +580,11 @@ def spudcan_reaction(q, v, history, lg):
     s = lg.spud6
     if not lg.yield_on:
         return _seabed_nb(lg.z_tip_ref + q[s + 2], v[s + 2], q[s], q[s + 1], v[s], v[s + 1],
-                          q[s + 3], q[s + 4], v[s + 3], v[s + 4], history, *lg.sargs)
+                          q[s + 3], q[s + 4], v[s + 3], v[s + 4], history, lg.seabed)
     arm = lg.spud_arm
     w = -(lg.z_tip_ref + q[s + 2])
     V, Hx, Hy, Mx, My = _yield_nb(w, q[s] - arm * q[s + 4], q[s + 1] + arm * q[s + 3], q[s + 3], q[s + 4],
-                                  -v[s + 2], history, *lg.yargs, lg.ycv)
+                                  -v[s + 2], history, lg.yield_surface)
     force = np.array([Hx, Hy, V])
     moment = np.array([Mx + arm * Hy, My - arm * Hx])
     return force, moment, max(w, 0.0)
@@ -669,7 +691,7 @@ def _leg_rhs(t, y, dy, tau_m, history, hq, hv, o, lg, brake):
     om_r = y[rs:rs + n_p]
     q, v = observed_leg_state(x, xd, lg)
     qn = q.reshape((lg.n_nodes, 6))
-    ia = lg.iargs
+    ia = lg.interface
     f_leg, f_hull, F_rack, F_guide, _ = leg_interface_forces(qn, v.reshape((lg.n_nodes, 6)), hq, hv, th_p, om_p, ia)
     F_sb, M_sb, _ = spudcan_reaction(q, v, history, lg)
     f_obs = f_leg.ravel()[lg.obs_dof]
@@ -692,8 +714,8 @@ def _leg_rhs(t, y, dy, tau_m, history, hq, hv, o, lg, brake):
     tau_g = _drive_torques_nb(th_p, om_p, th_r, om_r, lg.k_gear, lg.c_gear, lg.n_gear)
     # exact mesh torque r_p (1 + ∂w_rack/∂s) F: the contact point moves with θ_p, and the
     # guides' contact points move with the mean pinion angle
-    slope = rack_slope_nb(qn, th_p, ia.chord_nodes, ia.chord_node_z, ia.pinion_chord, ia.pinion_z0, ia.r_p)
-    g_slope = _guide_slope_nb(qn, th_p, ia.chord_nodes, ia.chord_node_z, ia.guide_chord, ia.guide_z0, ia.r_p)
+    slope = rack_slope_nb(qn, th_p, ia)
+    g_slope = _guide_slope_nb(qn, th_p, ia)
     tau_guides = lg.r_pinion / n_p * np.sum(F_guide.reshape((-1, 2)) * g_slope)
     # losses: gear-tooth friction on the pinions, the machines' shaft loss torque
     tau_fric = gear_friction_nb(lg.r_pinion * (1.0 + slope) * F_rack, om_p, lg.eta_gear,
@@ -799,9 +821,9 @@ def updated_histories(y, history, P):
         if lg.yield_on:
             arm = lg.spud_arm
             out[k] = _yield_history_nb(-(lg.z_tip_ref + w), u - arm * th_y, v + arm * th_x, th_x, th_y, history[k],
-                                       *lg.yargs)
+                                       lg.yield_surface)
         else:
-            out[k] = _history_nb(history[k], lg.z_tip_ref + w, u, v, th_x, th_y, *lg.hargs)
+            out[k] = _history_nb(history[k], lg.z_tip_ref + w, u, v, th_x, th_y, lg.seabed)
     return out
 
 
@@ -850,8 +872,8 @@ def mechanical_energy(y, model, bases, P: Plant) -> float:
         e += 0.5 * jp.J_pinion * om_p @ om_p + 0.5 * jp.J_rotor * om_r @ om_r
         e += 0.5 * jp.k_gear * np.sum((th_r / jp.n_gear - th_p) ** 2)
         q = (basis.T @ y[lb["leg_x"]]).reshape(-1, 6)
-        ia = lm.interface_args
-        delta, d_x, d_y = jacking.contact_gaps(q, hq, th_p, *ia)
+        ia = lm.interface_arrays
+        delta, d_x, d_y = jacking.contact_gaps(q, hq, th_p, ia)
         e += 0.5 * ia.k_mesh * np.sum(np.maximum(np.abs(delta) - 0.5 * ia.backlash, 0.0) ** 2)
         e += 0.5 * ia.k_guide * np.sum(np.maximum(np.abs(d_x) - ia.clearance, 0.0) ** 2
                                        + np.maximum(np.abs(d_y) - ia.clearance, 0.0) ** 2)
@@ -880,9 +902,7 @@ def initial_state(model, bases, layout: StateLayout, controller, cfg: Config, v_
             y[lb["leg_x"]] = basis.T.T @ (M @ hang.leg_q.ravel())
             y[lb["pinion_angle"]] = hang.theta_pinion
             # pinion balance with the exact mesh torque r_p (1 + ∂w/∂s) F (`jacking.rack_slope`)
-            ia = lm.interface_args
-            slope = jacking.rack_slope(hang.leg_q, hang.theta_pinion, ia.chord_nodes, ia.chord_node_z,
-                                       ia.pinion_chord, ia.pinion_z0, ia.r_p)
+            slope = jacking.rack_slope(hang.leg_q, hang.theta_pinion, lm.interface_arrays)
             tau_g = -jp.r_pinion * (1.0 + slope) * hang.F_pinion
             y[lb["rotor_angle"]] = jp.n_gear * (hang.theta_pinion + tau_g / jp.k_gear)
             tau_leg = tau_g / jp.n_gear
@@ -908,4 +928,4 @@ def leg_interface_at(y, layout: StateLayout, P: Plant, k: int):
     la = P.legs[k]
     q, v = observed_leg_state(y[lb["leg_x"]], y[lb["leg_v"]], la)
     return leg_interface_forces(q.reshape(-1, 6), v.reshape(-1, 6), y[b["hull_q"]], y[b["hull_v"]],
-                      y[lb["pinion_angle"]], y[lb["pinion_speed"]], la.iargs)
+                      y[lb["pinion_angle"]], y[lb["pinion_speed"]], la.interface)

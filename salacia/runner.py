@@ -563,7 +563,7 @@ class _OutputStream:
         self.flush_every = flush_every
         self.last_flush = 0.0
         self.buf_t, self.buf = [], {k: [] for k in writer.series}
-        self.chord_el = np.flatnonzero(sim.ctx.leg.geometry.element_type == 0)
+        self.chord_el = np.flatnonzero(sim.ctx.leg.geometry.element_type == leg.CHORD)
         self.p_cr = sim.ctx.p_cr
 
     def flush(self) -> None:

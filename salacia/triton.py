@@ -51,7 +51,7 @@ from salacia.io.interrupts import Interrupted
 from salacia.plant import (LegBasis, Plant, RunOptions, StateLayout, build_plant, excitation_at_knots_nb,
                            excitation_window_nb, full_rhs, initial_history, initial_state, leg_basis,
                            leg_hydro_loads, leg_interface_at, leg_interface_forces, mechanics_rhs,
-                           mechanics_rhs_excited, observed_leg_state, spudcan_positions, spudcan_reaction,
+                           mechanics_rhs_excited, observed_leg_state, spudcan_reaction, contact_range, contact_rows,
                            state_layout, updated_histories)
 
 log = logging.getLogger(__name__)
@@ -547,7 +547,7 @@ def vessel_outputs(ctx: _OutputContext, P: Plant, y: np.ndarray, history: np.nda
         qo, vo = observed_leg_state(x, xd, la)
         qn, th_p = qo.reshape(-1, 6), y[lb["pinion_angle"]]
         _, _, F_rack, _, _ = leg_interface_forces(qn, vo.reshape(-1, 6), hq, y[b["hull_v"]], th_p,
-                                                  y[lb["pinion_speed"]], la.iargs)
+                                                  y[lb["pinion_speed"]], la.interface)
         F_sb, _, pen = spudcan_reaction(qo, vo, history[k], la)
         rack_w, _, _ = _lowest_rack_displacement(lm, qn, th_p, hq)
         ax, ay = lm.axis_xy
@@ -707,42 +707,26 @@ class Simulation:
         self._loop_args = self.controller.loop_arguments() if self.controller is not None else None
 
     # ------------------------------------------------------------------ observed rows
-    def _contact_range(self, y, k: int):
-        """Lowest and highest material coordinate [m] of leg ``k``'s pinion and guide contacts."""
-        th = y[self.layout.leg_blocks(k)["pinion_angle"]]
-        lm = self.model.legs[k]
-        house, r_p = lm.house, lm.jacking_params.r_pinion
-        s = np.concatenate((house.pinion_z0 + r_p * th, house.guide_z0 + r_p * np.mean(th)))
-        return float(s.min()), float(s.max())
+    def _pinion_angles(self, y, k: int):
+        return y[self.layout.leg_blocks(k)["pinion_angle"]]
 
     def _observe(self, y, legs=None):
         """Let the right-hand side see only the chord nodes near the contacts (and the
-        spudcan): each leg's rows ``T_obs`` shrink from all chord nodes to those within two
-        chord elements of its contacts; `_maybe_observe` moves the set with the leg."""
+        spudcan), `plant.contact_rows`; `_maybe_observe` moves the set with the leg."""
         arrays = list(self.P.legs)
         if legs is None:
             legs = range(self.layout.n_legs)
             self._observed = [None] * self.layout.n_legs
         for k in legs:
-            g = self.model.legs[k].geometry
-            z = g.nodes[g.chord_nodes, 2]
-            h_el = float(np.max(np.diff(z, axis=1)))
-            s_lo, s_hi = self._contact_range(y, k)
-            lo, hi = s_lo - 2.0 * h_el, s_hi + 2.0 * h_el
-            nodes = np.sort(g.chord_nodes[(z >= lo) & (z <= hi)])
-            dofs = np.concatenate([6 * nodes + j for j in range(3)] + [6 * g.spudcan_node + np.arange(6)])
-            dofs = np.unique(dofs).astype(np.int64)
-            T_obs = np.ascontiguousarray(self.bases[k].T[dofs])
-            arrays[k] = arrays[k]._replace(obs_dof=dofs, T_obs=T_obs, T_obs_t=np.ascontiguousarray(T_obs.T),
-                                           spud_obs=spudcan_positions(dofs, g.spudcan_node))
-            # move the set when a contact comes within one element of its edge
-            self._observed[k] = (lo + h_el, hi - h_el)
+            rows, self._observed[k] = contact_rows(self.model.legs[k], self.bases[k], self._pinion_angles(y, k))
+            arrays[k] = arrays[k]._replace(**rows)
         self.P = self.P._replace(legs=tuple(arrays))
 
     def _maybe_observe(self, y):
+        """Move a leg's observed set when a contact comes within one element of its edge."""
         moved = []
         for k, (lo, hi) in enumerate(self._observed):
-            s_lo, s_hi = self._contact_range(y, k)
+            s_lo, s_hi = contact_range(self.model.legs[k], self._pinion_angles(y, k))
             if s_lo < lo or s_hi > hi:
                 moved.append(k)
         if moved:

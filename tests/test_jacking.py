@@ -49,7 +49,7 @@ class Setup:
         self.n = self.geo.n_nodes
 
     def args(self, jp=None, gp=None):
-        return jk.kernel_arguments(jp or self.jp, gp or self.gp, self.house, self.cn, self.czn)
+        return jk.interface_arrays(jp or self.jp, gp or self.gp, self.house, self.cn, self.czn)
 
     def hanging(self, jp=None, **kw):
         return jack_house_linear.static_hanging_state(self.K, self.f_g, self.geo.nodes, jp or self.jp, self.house,
@@ -60,7 +60,7 @@ class Setup:
         return jk.interface_forces(leg_q, np.zeros_like(leg_q) if leg_v is None else leg_v,
                                    z6 if hull_q is None else hull_q, z6 if hull_v is None else hull_v,
                                    theta_p, np.zeros_like(theta_p) if omega_p is None else omega_p,
-                                   *(args or self.args()))
+                                   args or self.args())
 
 
 @pytest.fixture(scope="module")
@@ -255,11 +255,10 @@ def test_contact_force_maps_to_bracketing_nodes(s, hs):
     n_lo, n_hi = s.cn[0, 9], s.cn[0, 10]
     own = np.zeros(s.n)                                          # pinion 0's share only
     assert F[0] == pytest.approx(jp.k_mesh * (0.01 - jp.backlash / 2), rel=1e-12)
-    f_single = jk.interface_forces(q, 0 * q, np.zeros(6), np.zeros(6), th[:1], np.zeros(1),
-                                   s.cn, s.czn, s.house.pinion_chord[:1], s.house.pinion_r[:1],
-                                   s.house.pinion_z0[:1], s.house.guide_chord, s.house.guide_r,
-                                   s.house.guide_z0, jp.r_pinion, jp.k_mesh, 0.0, 7.0, 0.0,
-                                   jp.backlash, s.gp.k_guide, 0.0, s.gp.clearance)[0]
+    single = s.args()._replace(pinion_chord=s.house.pinion_chord[:1], pinion_r=s.house.pinion_r[:1],
+                               pinion_z0=s.house.pinion_z0[:1], eps_mesh=0.0, n_teeth=7.0, c_mesh=0.0,
+                               c_guide=0.0)
+    f_single = jk.interface_forces(q, 0 * q, np.zeros(6), np.zeros(6), th[:1], np.zeros(1), single)[0]
     own[n_lo], own[n_hi] = 0.7 * F[0], 0.3 * F[0]
     assert np.allclose(f_single[:, 2], own, rtol=0, atol=1e-9 * F[0])
 
@@ -410,8 +409,8 @@ def test_kernels_compile_with_numba_and_match_python(s, hs):
     th = hs.theta_pinion + 1e-3 * rng.standard_normal(18)
     om = rng.standard_normal(18)
     args = s.args(replace(s.jp, eps_mesh=0.1))
-    py = jk.interface_forces(q, v, hq, hv, th, om, *args)
-    jit = numba.njit(cache=False)(jk.interface_forces)(q, v, hq, hv, th, om, *args)
+    py = jk.interface_forces(q, v, hq, hv, th, om, args)
+    jit = numba.njit(cache=False)(jk.interface_forces)(q, v, hq, hv, th, om, args)
     for a, b in zip(py, jit):
         assert a.shape == b.shape
         # same operations; summation order of bincount/sum may differ: 1e-12 relative

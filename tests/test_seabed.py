@@ -27,11 +27,11 @@ def _reaction(params, z_tip, w_dot, x=0.0, y=0.0, u_dot=0.0, v_dot=0.0, rx=0.0, 
               rx_dot=0.0, ry_dot=0.0, history=None):
     h = sb.initial_history() if history is None else history
     return sb.seabed_reaction(z_tip, w_dot, x, y, u_dot, v_dot, rx, ry, rx_dot, ry_dot, h,
-                              *params.kernel_args())
+                              params.arrays())
 
 
 def _update(params, history, z_tip, x=0.0, y=0.0, rx=0.0, ry=0.0):
-    return sb.update_history(history, z_tip, x, y, rx, ry, *params.history_args())
+    return sb.update_history(history, z_tip, x, y, rx, ry, params.arrays())
 
 
 # --------------------------------------------------------------------------- config
@@ -46,7 +46,10 @@ def test_params_from_default_config():
     assert params.v_band == 0.005 and params.arm == 1.25
     assert params.z_tip_reference == cfg.leg.spudcan_clearance
     assert params.k_v[-1] == pytest.approx(2.0 * 20.0e6 * 16.0 / 0.7, rel=1e-14)
-    assert len(params.kernel_args()) == 14 and len(params.history_args()) == 7
+    arrays = params.arrays()
+    assert (arrays.law, arrays.origin, arrays.v_band, arrays.arm) == (sb.LAW_VIRGIN, sb.ORIGIN_TOUCHDOWN,
+                                                                       0.005, 1.25)
+    assert arrays.k_v is params.k_v and arrays.p_v is params.curves.p_vertical
     # a soil mismatch between config and curve header is refused, naming the key
     bad = load_config(ROOT / "config.ini", overrides={"seabed.shearModulus": 3.0e7})
     with pytest.raises(InputError, match="shearModulus"):
@@ -155,10 +158,10 @@ def test_velocity_band_effect_is_small_on_a_prescribed_history():
 
     def run(band):
         prm = _params(band=band)
-        args = prm.kernel_args()
+        arrays = prm.arrays()
         h = sb.initial_history()
         return np.array([sb.seabed_reaction(z[k], zd[k], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, h,
-                                            *args)[0][2] for k in range(t.size)])
+                                            arrays)[0][2] for k in range(t.size)])
 
     results = {}
     for band in (0.005, 0.0025, 1e-9):
@@ -186,10 +189,10 @@ def test_velocity_band_turns_sustained_load_into_creep():
     creep = {}
     for band in (0.005, 0.0005):
         params = _params(band=band)
-        args, hist = params.kernel_args(), sb.initial_history()
+        arrays, hist = params.arrays(), sb.initial_history()
 
         def rhs(t, y):
-            f, _, _ = sb.seabed_reaction(y[0], y[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, hist, *args)
+            f, _, _ = sb.seabed_reaction(y[0], y[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, hist, arrays)
             return [y[1], (f[2] - weight) / mass]
 
         sol = solve_ivp(rhs, (0.0, 100.0), [0.0, -0.3], method="LSODA", rtol=1e-8, atol=1e-10,
@@ -350,11 +353,11 @@ def test_numba_compiled_kernels_equal_python():
                 st = rng.normal(0.0, [0.2, 0.2, 0.005, 0.005])
                 dyn = rng.normal(0.0, [0.1, 0.1, 0.1, 0.01, 0.01])
                 args = (z, dyn[0], st[0], st[1], dyn[1], dyn[2], st[2], st[3], dyn[3], dyn[4], hist)
-                f_py, m_py, p_py = sb.seabed_reaction(*args, *params.kernel_args())
-                f_nb, m_nb, p_nb = reaction(*args, *params.kernel_args())
+                f_py, m_py, p_py = sb.seabed_reaction(*args, params.arrays())
+                f_nb, m_nb, p_nb = reaction(*args, params.arrays())
                 np.testing.assert_allclose(f_nb, f_py, rtol=1e-12, atol=1e-9)
                 np.testing.assert_allclose(m_nb, m_py, rtol=1e-12, atol=1e-9)
                 assert p_nb == p_py
-                h_py = sb.update_history(hist, z, *st, *params.history_args())
-                np.testing.assert_allclose(update(hist, z, *st, *params.history_args()), h_py, rtol=1e-14)
+                h_py = sb.update_history(hist, z, *st, params.arrays())
+                np.testing.assert_allclose(update(hist, z, *st, params.arrays()), h_py, rtol=1e-14)
                 hist = h_py

@@ -36,11 +36,11 @@ def _shipped(name, soil=None):
 
 
 def _map(params, hist, w, ux=0.0, uy=0.0, thx=0.0, thy=0.0):
-    return sy.return_map(w, ux, uy, thx, thy, hist, *params.kernel_args())
+    return sy.return_map(w, ux, uy, thx, thy, hist, params.arrays())
 
 
 def _commit(params, hist, w, ux=0.0, uy=0.0, thx=0.0, thy=0.0):
-    return sy.update_yield_history(w, ux, uy, thx, thy, hist, *params.kernel_args())
+    return sy.update_yield_history(w, ux, uy, thx, thy, hist, params.arrays())
 
 
 def _preloaded(params, w=2.0):
@@ -108,7 +108,9 @@ def test_params_from_shipped_curves():
     assert sand.k_m == pytest.approx(G * D**3 / (3 * (1 - NU)), rel=1e-15)
     assert (sand.h0, sand.m0, sand.ecc, sand.beta1, sand.beta2) == sy.SURFACES["sand"]
     assert (clay.h0, clay.m0, clay.ecc, clay.beta1, clay.beta2) == sy.SURFACES["clay"]
-    assert len(sand.kernel_args()) == 13
+    arrays = sand.arrays()
+    assert (arrays.k_v, arrays.k_h, arrays.k_m, arrays.diameter) == (sand.k_v, sand.k_h, sand.k_m, 16.0)
+    assert (arrays.h_cone, arrays.p_floor, arrays.c_v) == (sand.cone_height, sand.p_floor, 0.0)
     assert sand.cone_height == pytest.approx(8.0 * np.tan(np.radians(13.0)), rel=1e-15)
     assert sand.p_floor == 0.05   # the curves' first step
     # β12 normalises the shape: max of β12 v^β1 (1 − v)^β2 is 1, at v* = β1/(β1 + β2)
@@ -211,7 +213,7 @@ def test_reaction_continuous_across_commit_on_cone():
     # (u − u_p) at the committed w_p; K_H, K_M lag one step inside the return).  Combined
     # loading on the cone (w_p ~ 0.6-1 m, D(w_p) ~ 5-9 m), plastic steps.
     params = _shipped("medium_dense_sand")
-    args = params.kernel_args()
+    args = params.arrays()
     hist = sy.initial_yield_history()
     for w in np.linspace(0.01, 0.6, 30):
         hist = _commit(params, hist, w)
@@ -220,10 +222,10 @@ def test_reaction_continuous_across_commit_on_cone():
     x = np.array([0.6, 0.0, 0.0, 0.0, 0.0])
     for _ in range(60):
         x = x + np.array([0.006, 2e-3, 2e-3, 2e-4, 2e-4]) * rng.uniform(-0.3, 1.0, 5)
-        f_before = np.array(sy.yield_surface_reaction(*x, hist, *args))
+        f_before = np.array(sy.yield_surface_reaction(*x, hist, args))
         states.add(_map(params, hist, *x)[-1])
         hist = _commit(params, hist, *x)
-        f_after = np.array(sy.yield_surface_reaction(*x, hist, *args))
+        f_after = np.array(sy.yield_surface_reaction(*x, hist, args))
         np.testing.assert_allclose(f_after, f_before, rtol=1e-9, atol=1e-6 * abs(f_before[0]))
     assert hist[sy.YH_WP] < params.cone_height
     assert sy.STATE_PLASTIC in states or sy.STATE_SLIDE in states
@@ -382,7 +384,7 @@ def test_path_inside_surface_is_elastic_and_reversible(soil):
     w0, u0 = 3.0 - 0.3 * _map(params, hist, 3.0)[0] / params.k_v, (0.002, 0.0, 0.0, 1e-5)
     hist = _commit(params, hist, w0, *u0)                       # unload: inside
     start = hist.copy()
-    f0 = np.array(sy.yield_surface_reaction(w0, *u0, hist, *params.kernel_args()))
+    f0 = np.array(sy.yield_surface_reaction(w0, *u0, hist, params.arrays()))
     rng = np.random.default_rng(3)
     path = rng.normal(0.0, 1.0, (50, 5)) * [2e-3, 2e-4, 2e-4, 2e-6, 2e-6]
     path = np.concatenate([path, path[::-1], [np.zeros(5)]])    # out and back to the start
@@ -391,7 +393,7 @@ def test_path_inside_surface_is_elastic_and_reversible(soil):
         assert _map(params, hist, *args)[-1] == sy.STATE_ELASTIC
         hist = _commit(params, hist, *args)
         assert np.array_equal(hist, start)
-    f1 = np.array(sy.yield_surface_reaction(w0, *u0, hist, *params.kernel_args()))
+    f1 = np.array(sy.yield_surface_reaction(w0, *u0, hist, params.arrays()))
     np.testing.assert_allclose(f1, f0, rtol=1e-9, atol=1e-9 * abs(f0[0]))
 
 
@@ -442,19 +444,19 @@ def test_no_tension_and_lift_off():
     # plastic displacements follow the spudcan, so a re-landing at a new position starts
     # from zero lateral force (up to the elastic increment of the step)
     params = _shipped("medium_dense_sand")
-    args = params.kernel_args()
+    args = params.arrays()
     hist = sy.initial_yield_history()
-    assert sy.yield_surface_reaction(-0.3, 0.1, 0.2, 0.01, 0.02, hist, *args) == (0.0,) * 5
+    assert sy.yield_surface_reaction(-0.3, 0.1, 0.2, 0.01, 0.02, hist, args) == (0.0,) * 5
     for w in np.linspace(0.1, 2.0, 20):
         hist = _commit(params, hist, w)
     hist = _commit(params, hist, 2.0, 0.003, 0.0, 0.0, 0.0)
     w_p = hist[sy.YH_WP]
     for w in (w_p, w_p - 1e-6, w_p - 0.5, -1.0):
-        assert sy.yield_surface_reaction(w, 0.3, -0.2, 0.02, -0.01, hist, *args) == (0.0,) * 5
+        assert sy.yield_surface_reaction(w, 0.3, -0.2, 0.02, -0.01, hist, args) == (0.0,) * 5
     lifted = _commit(params, hist, w_p - 0.1, 0.5, -0.2, 0.02, -0.01)
     assert lifted[sy.YH_WP] == w_p and lifted[sy.YH_WORK] == hist[sy.YH_WORK]
     assert tuple(lifted[1:5]) == (0.5, -0.2, 0.02, -0.01)
-    v, hx, hy, mx, my = sy.yield_surface_reaction(w_p + 0.001, 0.5, -0.2, 0.02, -0.01, lifted, *args)
+    v, hx, hy, mx, my = sy.yield_surface_reaction(w_p + 0.001, 0.5, -0.2, 0.02, -0.01, lifted, args)
     assert w_p < params.cone_height   # on the cone: K_V of D(w_p) = D w_p/h_cone
     assert v == pytest.approx(params.stiffness(w_p)[0] * 0.001, rel=1e-12)
     assert (hx, hy, mx, my) == (0.0,) * 4
@@ -471,7 +473,7 @@ def test_reaction_is_continuous(soil):
     # rounding); the truncated vertical flow on the loose side lets the section grow with
     # V at fixed w_p (measured ‖ΔF‖_K⁻¹/‖Δu‖_K up to 1.4 clay, 1.9 sand at 2001 points)
     params = _shipped("medium_dense_sand", soil)
-    args = params.kernel_args()
+    args = params.arrays()
     hist = sy.initial_yield_history()
     for w in np.linspace(0.1, 2.0, 20):
         hist = _commit(params, hist, w)
@@ -490,7 +492,7 @@ def test_reaction_is_continuous(soil):
             jumps = []
             for n in (201, 801):
                 ts = np.linspace(0.0, 1.0, n)
-                res = [sy.return_map(*(ends[0] + t * (ends[1] - ends[0])), hist, *args)
+                res = [sy.return_map(*(ends[0] + t * (ends[1] - ends[0])), hist, args)
                        for t in ts]
                 states.update(r[-1] for r in res)
                 loads = np.array([r[:5] for r in res])
@@ -546,16 +548,16 @@ def test_numba_compiled_kernels_equal_python():
     rng = np.random.default_rng(11)
     for name, soil in (("sand_over_soft_clay", "sand"), ("soft_clay", "clay")):
         params = _shipped(name, soil)
-        args = params.kernel_args()
+        args = params.arrays()
         hist = sy.initial_yield_history()
         x = np.array([-0.1, 0.0, 0.0, 0.0, 0.0])
         for _ in range(120):
             x = x + [0.01, 0, 0, 0, 0] + rng.normal(0.0, 1.0, 5) * [0.03, 0.004, 0.004, 3e-4, 3e-4]
-            f_py = np.array(sy.yield_surface_reaction(*x, hist, *args))
-            f_nb = np.array(reaction(*x, hist, *args))
+            f_py = np.array(sy.yield_surface_reaction(*x, hist, args))
+            f_nb = np.array(reaction(*x, hist, args))
             np.testing.assert_allclose(f_nb, f_py, rtol=1e-12, atol=1e-12 * abs(f_py[0]))
-            h_py = sy.update_yield_history(*x, hist, *args)
-            np.testing.assert_allclose(update(*x, hist, *args), h_py, rtol=1e-12, atol=1e-15)
+            h_py = sy.update_yield_history(*x, hist, args)
+            np.testing.assert_allclose(update(*x, hist, args), h_py, rtol=1e-12, atol=1e-15)
             hist = h_py
 
 
@@ -591,7 +593,7 @@ def test_radiation_dashpot_is_lysmers_analog():
     for w_p in (0.0, 0.5, params.cone_height, 3.0):
         ratio = params.contact_diameter(w_p) / params.diameter
         assert params.dashpot(w_p) == pytest.approx(params.c_v * ratio ** 2, rel=1e-14)
-    assert params.damped_kernel_args() == params.kernel_args() + (params.c_v,)
+    assert params.arrays().c_v == params.c_v > 0.0
     assert sy.YieldSurfaceParams.from_curves(curves).c_v == 0.0
 
 
@@ -604,7 +606,7 @@ def test_mass_on_spring_and_dashpot_matches_damped_oscillator():
     from scipy.integrate import solve_ivp
 
     params = _flat_footing_damped()
-    args = params.damped_kernel_args()
+    args = params.arrays()
     k, c = params.k_v, params.c_v
     zeta = 0.1
     m = (c / (2.0 * zeta)) ** 2 / k
@@ -615,7 +617,7 @@ def test_mass_on_spring_and_dashpot_matches_damped_oscillator():
     assert m * g < 0.5 * 5.0e9
 
     def rhs(_, y):
-        v = sy.yield_surface_reaction_damped(y[0], 0.0, 0.0, 0.0, 0.0, y[1], hist, *args)[0]
+        v = sy.yield_surface_reaction_damped(y[0], 0.0, 0.0, 0.0, 0.0, y[1], hist, args)[0]
         return [y[1], g - v / m]
 
     omega_n = np.sqrt(k / m)
@@ -632,7 +634,7 @@ def test_mass_on_spring_and_dashpot_matches_damped_oscillator():
     np.testing.assert_allclose(periods, period, rtol=1e-7)
     # without the dashpot the same mass does not decay
     undamped = solve_ivp(lambda _, y: [y[1], g - sy.yield_surface_reaction(
-        y[0], 0.0, 0.0, 0.0, 0.0, hist, *params.kernel_args())[0] / m], (0.0, 4.5 * period),
+        y[0], 0.0, 0.0, 0.0, 0.0, hist, params.arrays())[0] / m], (0.0, 4.5 * period),
         [w_eq + 0.3 * m * g / k, 0.0], method="DOP853", rtol=1e-12, atol=1e-15, events=peak)
     tops = [y - w_eq for y in undamped.y_events[0][:, 0] if y > w_eq]
     np.testing.assert_allclose(tops, tops[0], rtol=1e-7)
@@ -648,7 +650,7 @@ def test_impact_on_spring_and_dashpot_separates_when_the_force_vanishes():
     from scipy.optimize import brentq
 
     params = _flat_footing_damped()
-    args = params.damped_kernel_args()
+    args = params.arrays()
     k, c = params.k_v, params.c_v
     m = (c / (2.0 * 0.3)) ** 2 / k            # ζ = 0.3
     w_p, v0 = 2.0, 0.5
@@ -659,11 +661,11 @@ def test_impact_on_spring_and_dashpot_separates_when_the_force_vanishes():
     xd = lambda t: v0 * np.exp(-beta * t) * (np.cos(omega * t) - beta / omega * np.sin(omega * t))
     t_sep = brentq(lambda t: k * x(t) + c * xd(t), 0.5 * np.pi / omega, np.pi / omega, xtol=1e-15)
     # the kernel at touchdown: the dashpot's c v0 (the spring carries nothing yet)
-    assert sy.yield_surface_reaction_damped(w_p + 1e-15, 0, 0, 0, 0, v0, hist, *args)[0] == \
+    assert sy.yield_surface_reaction_damped(w_p + 1e-15, 0, 0, 0, 0, v0, hist, args)[0] == \
         pytest.approx(c * v0, rel=1e-6)
 
     def rhs(_, y):
-        return [y[1], -sy.yield_surface_reaction_damped(y[0], 0.0, 0.0, 0.0, 0.0, y[1], hist, *args)[0] / m]
+        return [y[1], -sy.yield_surface_reaction_damped(y[0], 0.0, 0.0, 0.0, 0.0, y[1], hist, args)[0] / m]
 
     sol = solve_ivp(rhs, (0.0, 2.0 * np.pi / omega), [w_p + 1e-15, v0], method="DOP853",
                     rtol=1e-12, atol=1e-15, dense_output=True, max_step=t_sep / 200)
@@ -683,7 +685,7 @@ def test_dashpot_is_passive_and_keeps_the_load_in_the_surface(soil):
     # inside; no force out of contact; c_v = 0 is the rate-independent reaction exactly.
     curves = sbc.load_curves(CURVES / "medium_dense_sand")
     params = sy.YieldSurfaceParams.from_curves(curves, soil, soil_density=RHO_S)
-    args, d_args = params.kernel_args(), params.damped_kernel_args()
+    args = d_args = params.arrays()
     rng = np.random.default_rng(5)
     hist = sy.initial_yield_history()
     x = np.array([0.0, 0.0, 0.0, 0.0, 0.0])
@@ -691,12 +693,12 @@ def test_dashpot_is_passive_and_keeps_the_load_in_the_surface(soil):
     for _ in range(400):
         x = x + [0.004, 0, 0, 0, 0] + rng.normal(0.0, 1.0, 5) * [0.01, 0.002, 0.002, 2e-4, 2e-4]
         w_dot = rng.normal(0.0, 0.5)
-        out = sy.return_map(*x, hist, *args)
+        out = sy.return_map(*x, hist, args)
         v_s = out[0]
-        tot = sy.yield_surface_reaction_damped(*x, w_dot, hist, *d_args)
-        assert tot[1:] == sy.yield_surface_reaction(*x, hist, *args)[1:]
-        assert sy.yield_surface_reaction_damped(*x, w_dot, hist, *args, 0.0) == \
-            sy.yield_surface_reaction(*x, hist, *args)
+        tot = sy.yield_surface_reaction_damped(*x, w_dot, hist, d_args)
+        assert tot[1:] == sy.yield_surface_reaction(*x, hist, args)[1:]
+        assert sy.yield_surface_reaction_damped(*x, w_dot, hist, args._replace(c_v=0.0)) == \
+            sy.yield_surface_reaction(*x, hist, args)
         v = tot[0]
         if out[10] == sy.STATE_FREE:
             assert v == 0.0
@@ -713,7 +715,7 @@ def test_dashpot_is_passive_and_keeps_the_load_in_the_surface(soil):
             else:
                 seen["capped"] += 1
                 assert (f > -1e-9) or v == 0.0 or v == pytest.approx(v0, rel=1e-12)
-        hist = sy.update_yield_history(*x, hist, *args)
+        hist = sy.update_yield_history(*x, hist, args)
     assert min(seen.values()) > 10
 
 
@@ -723,13 +725,13 @@ def test_numba_compiled_damped_kernel_equals_python():
     rng = np.random.default_rng(12)
     params = sy.YieldSurfaceParams.from_curves(sbc.load_curves(CURVES / "medium_dense_sand"),
                                                soil_density=RHO_S)
-    args = params.damped_kernel_args()
+    args = params.arrays()
     hist = sy.initial_yield_history()
     x = np.array([-0.1, 0.0, 0.0, 0.0, 0.0])
     for _ in range(120):
         x = x + [0.01, 0, 0, 0, 0] + rng.normal(0.0, 1.0, 5) * [0.03, 0.004, 0.004, 3e-4, 3e-4]
         w_dot = rng.normal(0.0, 0.5)
-        f_py = np.array(sy.yield_surface_reaction_damped(*x, w_dot, hist, *args))
-        f_nb = np.array(damped(*x, w_dot, hist, *args))
+        f_py = np.array(sy.yield_surface_reaction_damped(*x, w_dot, hist, args))
+        f_nb = np.array(damped(*x, w_dot, hist, args))
         np.testing.assert_allclose(f_nb, f_py, rtol=1e-12, atol=1e-12 * abs(f_py[0]))
-        hist = sy.update_yield_history(*x, hist, *params.kernel_args())
+        hist = sy.update_yield_history(*x, hist, params.arrays())

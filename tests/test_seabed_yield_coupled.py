@@ -39,7 +39,7 @@ def test_plant_reaction_is_the_kernel_at_the_tip(standing_leg):
     arm = 0.5 * model.leg_params.spudcan_height
     w = -(la.z_tip_ref + q[s + 2])
     V, Hx, Hy, Mx, My = yield_surface_reaction(w, q[s] - arm * q[s + 4], q[s + 1] + arm * q[s + 3], q[s + 3],
-                                               q[s + 4], hist, *model.seabed_params.yield_args())
+                                               q[s + 4], hist, model.seabed_params.yield_arrays())
     np.testing.assert_allclose(F, [Hx, Hy, V], rtol=1e-12)
     np.testing.assert_allclose(M, [Mx + arm * Hy, My - arm * Hx], rtol=1e-12)
     assert V > 0.0 and pen == pytest.approx(w)
@@ -70,7 +70,7 @@ def test_plant_reaction_includes_the_radiation_dashpot():
     """``[seabed] radiationDamping = lysmer``: the plant's vertical reaction is the damped
     kernel's, V_s + c_V(w_p) ẇ inside the surface (c_V of the contact diameter D(w_p)),
     with ẇ = −(the spudcan node's vertical velocity) (`seabed_yield.yield_surface_reaction_damped`,
-    LegArrays ``ycv``)."""
+    LegArrays ``yield_surface.c_v``)."""
     cfg = default_config().with_overrides({
         "seabed.model": "yield_surface", "seabed.radiationDamping": "lysmer",
         "leg.spudcanClearance": 0.0, "sea.waveHeight": 0.0, "simulation.allowWaveOscillations": False})
@@ -78,7 +78,7 @@ def test_plant_reaction_includes_the_radiation_dashpot():
     sim = Simulation(model.for_run(cfg), RunOptions(brake=True))
     la = sim.P.legs[0]
     ys = model.seabed_params.yield_surface
-    assert la.ycv == ys.c_v > 0.0
+    assert la.yield_surface.c_v == ys.c_v > 0.0
     lb = sim.layout.leg_blocks(0)
     q, v = observed_leg_state(sim.y0[lb["leg_x"]], sim.y0[lb["leg_v"]], la)
     s = la.spud6

@@ -91,10 +91,11 @@ Design β (rigid leg, docs/theory/jack-house.md): ``β = K_θ,jack/(K_θ,jack + 
 gearbox in series, the chord's pinions in parallel), ``s_c = b_bay``;
 ``K_θ,guide = 3 k_guide h_g²/2`` (h_g the guide spacing).
 
-All functions called from the right-hand side (`interface_forces`, `locate`,
-`deadzone_force`, `drivetrain_torques`, `drivetrain_accelerations`) take plain arrays
-and floats, have no Python loop over pinions or contacts, never raise, and compile
-unchanged with ``numba.njit``.
+All functions called from the right-hand side (`interface_forces`, `rack_slope`,
+`locate`, `deadzone_force`, `drivetrain_torques`, `drivetrain_accelerations`) take
+arrays, floats and the jack house's `InterfaceArrays` (read by name, built by
+`interface_arrays`), have no Python loop over pinions or contacts, never raise, and
+compile unchanged with ``numba.njit``.
 """
 
 from __future__ import annotations
@@ -128,8 +129,8 @@ __all__ = [
     "locate",
     "deadzone_force",
     "interface_forces",
-    "kernel_arguments",
-    "InterfaceArgs",
+    "interface_arrays",
+    "InterfaceArrays",
     "leg_moments",
     "leg_moment_kernel",
     "moment_arms",
@@ -640,23 +641,19 @@ def _gaps(leg_x, hull_x, angle_p, nodes_flat, i_lo, i_hi, w_hi, j_lo, j_hi, v_hi
     return delta, d_x, d_y
 
 
-def contact_gaps(leg_q, hull_q, theta_p, chord_nodes, chord_node_z, pinion_chord, pinion_r, pinion_z0,
-                 guide_chord, guide_r, guide_z0, r_p, *_):
-    """(δ (n_p,), d_x (n_gp,), d_y (n_gp,)) [m] of `interface_forces` at a state; trailing
-    arguments as `kernel_arguments` (the contact-law parameters after ``r_p`` are ignored)."""
-    nodes_flat = np.asarray(chord_nodes).ravel()
-    i_lo, i_hi, w_hi = _bracket(chord_node_z, pinion_chord, pinion_z0 + r_p * theta_p)
-    j_lo, j_hi, v_hi = _bracket(chord_node_z, guide_chord, guide_z0 + r_p * np.mean(theta_p))
-    return _gaps(leg_q, hull_q, theta_p, nodes_flat, i_lo, i_hi, w_hi, j_lo, j_hi, v_hi, pinion_r, guide_r, r_p)
+def contact_gaps(leg_q, hull_q, theta_p, arrays):
+    """(δ (n_p,), d_x (n_gp,), d_y (n_gp,)) [m] of `interface_forces` at a state
+    (``arrays``: the jack house's `InterfaceArrays`; its contact laws are not used)."""
+    a = arrays
+    nodes_flat = np.asarray(a.chord_nodes).ravel()
+    i_lo, i_hi, w_hi = _bracket(a.chord_node_z, a.pinion_chord, a.pinion_z0 + a.r_p * theta_p)
+    j_lo, j_hi, v_hi = _bracket(a.chord_node_z, a.guide_chord, a.guide_z0 + a.r_p * np.mean(theta_p))
+    return _gaps(leg_q, hull_q, theta_p, nodes_flat, i_lo, i_hi, w_hi, j_lo, j_hi, v_hi, a.pinion_r,
+                 a.guide_r, a.r_p)
 
 
 @_jitable
-def interface_forces(leg_q, leg_v, hull_q, hull_v, theta_p, omega_p,
-                     chord_nodes, chord_node_z,
-                     pinion_chord, pinion_r, pinion_z0,
-                     guide_chord, guide_r, guide_z0,
-                     r_p, k_mesh, eps_mesh, n_teeth, c_mesh, backlash,
-                     k_guide, c_guide, clearance):
+def interface_forces(leg_q, leg_v, hull_q, hull_v, theta_p, omega_p, arrays):
     """All leg-and-hull interface forces of one leg (module docstring).
 
     Parameters
@@ -668,19 +665,8 @@ def interface_forces(leg_q, leg_v, hull_q, hull_v, theta_p, omega_p,
         Hull centroid displacement / velocity (surge, sway, heave, roll, pitch, yaw).
     theta_p, omega_p : (n_p,) arrays
         Pinion angles [rad] and speeds [rad/s], positive lowering.
-    chord_nodes : (3, n_cn) int array
-        Node index of each chord's nodes, ascending reference z.
-    chord_node_z : (3, n_cn) array
-        Their reference z [m].
-    pinion_chord, pinion_r, pinion_z0 : (n_p,), (n_p, 3), (n_p,)
-        From `JackHouse`.
-    guide_chord, guide_r, guide_z0 : (n_gp,), (n_gp, 3), (n_gp,)
-        From `JackHouse` (``n_gp = 2 * 3`` guide points).
-    r_p, k_mesh, eps_mesh, n_teeth, c_mesh, backlash : float
-        Pitch radius [m], mean mesh stiffness [N/m], variation ε [-], teeth [-],
-        mesh damping [N s/m], total backlash [m].
-    k_guide, c_guide, clearance : float
-        Guide stiffness [N/m], damping [N s/m], clearance per side [m].
+    arrays : InterfaceArrays
+        The jack house's contact geometry and laws (`interface_arrays`).
 
     Returns
     -------
@@ -696,6 +682,12 @@ def interface_forces(leg_q, leg_v, hull_q, hull_v, theta_p, omega_p,
         +1 (pinion pushes the rack up), 0 (backlash), −1 (pushes it down).
     """
     # numba.njit compiles it (its helpers are register_jitable); loops over the contacts
+    chord_nodes, chord_node_z, r_p = arrays.chord_nodes, arrays.chord_node_z, arrays.r_p
+    pinion_chord, pinion_r, pinion_z0 = arrays.pinion_chord, arrays.pinion_r, arrays.pinion_z0
+    guide_chord, guide_r, guide_z0 = arrays.guide_chord, arrays.guide_r, arrays.guide_z0
+    k_mesh, eps_mesh, n_teeth = arrays.k_mesh, arrays.eps_mesh, arrays.n_teeth
+    c_mesh, backlash = arrays.c_mesh, arrays.backlash
+    k_guide, c_guide, clearance = arrays.k_guide, arrays.c_guide, arrays.clearance
     n_nodes = leg_q.shape[0]
     n_p = theta_p.shape[0]
     n_gp = guide_chord.shape[0]
@@ -748,7 +740,7 @@ def interface_forces(leg_q, leg_v, hull_q, hull_v, theta_p, omega_p,
 
 
 @_jitable
-def rack_slope(leg_q, theta_p, chord_nodes, chord_node_z, pinion_chord, pinion_z0, r_p):
+def rack_slope(leg_q, theta_p, arrays):
     """Slope ∂w_rack/∂s of each pinion's rack at its contact point [-] (vectorised, njit-able).
 
     The contact point s = z_P0 + r_p θ_p moves with the pinion, so the exact generalised
@@ -756,45 +748,57 @@ def rack_slope(leg_q, theta_p, chord_nodes, chord_node_z, pinion_chord, pinion_z
     δ = w_hull(P) − r_p θ_p − w_rack(s(θ_p))); `interface_forces` leaves the slope out
     (the chord strain, ~1e-4).  With it the undamped interface is exactly conservative
     (tests/test_triton.py energy test).  Linear interpolation between the bracketing
-    chord nodes (eq. 2.16) gives the element's constant slope.
+    chord nodes (eq. 2.16) gives the element's constant slope.  ``arrays``: `InterfaceArrays`.
     """
-    i_lo, i_hi, _ = _bracket(chord_node_z, pinion_chord, pinion_z0 + r_p * theta_p)
-    nodes_flat = chord_nodes.ravel()
-    z_flat = chord_node_z.ravel()
+    a = arrays
+    i_lo, i_hi, _ = _bracket(a.chord_node_z, a.pinion_chord, a.pinion_z0 + a.r_p * theta_p)
+    nodes_flat = a.chord_nodes.ravel()
+    z_flat = a.chord_node_z.ravel()
     return (leg_q[nodes_flat[i_hi], 2] - leg_q[nodes_flat[i_lo], 2]) / (z_flat[i_hi] - z_flat[i_lo])
 
 
 @_jitable
-def guide_slope(leg_q, theta_p, chord_nodes, chord_node_z, guide_chord, guide_z0, r_p):
+def guide_slope(leg_q, theta_p, arrays):
     """Slopes ∂u/∂s, ∂v/∂s of the chords at the guide contact points (n_gp, 2) [-] (njit-able).
 
     The guide contact point s_g = z_G0 + r_p mean(θ_p) moves with the pinions, so the
     guides' generalised force on each pinion is ``r_p/n_p Σ_g (F_x ∂u/∂s + F_y ∂v/∂s)``
     (F_guide on the leg); with it (and `rack_slope`) the undamped interface is exactly
     conservative.  Linear interpolation between the bracketing chord nodes (eq. 2.16).
+    ``arrays``: `InterfaceArrays`.
     """
-    i_lo, i_hi, _ = _bracket(chord_node_z, guide_chord, guide_z0 + r_p * np.mean(theta_p))
-    nodes_flat = chord_nodes.ravel()
-    z_flat = chord_node_z.ravel()
+    a = arrays
+    i_lo, i_hi, _ = _bracket(a.chord_node_z, a.guide_chord, a.guide_z0 + a.r_p * np.mean(theta_p))
+    nodes_flat = a.chord_nodes.ravel()
+    z_flat = a.chord_node_z.ravel()
     dz = z_flat[i_hi] - z_flat[i_lo]
-    out = np.empty((guide_chord.shape[0], 2))
+    out = np.empty((a.guide_chord.shape[0], 2))
     out[:, 0] = (leg_q[nodes_flat[i_hi], 0] - leg_q[nodes_flat[i_lo], 0]) / dz
     out[:, 1] = (leg_q[nodes_flat[i_hi], 1] - leg_q[nodes_flat[i_lo], 1]) / dz
     return out
 
 
-InterfaceArgs = namedtuple("InterfaceArgs", [
+InterfaceArrays = namedtuple("InterfaceArrays", [
     "chord_nodes", "chord_node_z", "pinion_chord", "pinion_r", "pinion_z0", "guide_chord", "guide_r",
     "guide_z0", "r_p", "k_mesh", "eps_mesh", "n_teeth", "c_mesh", "backlash", "k_guide", "c_guide",
     "clearance"])
-InterfaceArgs.__doc__ = """The trailing arguments of `interface_forces` by name (plain arrays and
-floats, a numba-compatible namedtuple): ``interface_forces(leg_q, leg_v, hull_q, hull_v,
-theta_p, omega_p, *args)``; units as in `interface_forces`."""
+InterfaceArrays.__doc__ = """The compiled arguments of `interface_forces`, `contact_gaps`,
+`rack_slope` and `guide_slope` for one jack house (SI units; a numba namedtuple, read by
+name), built by `interface_arrays`.
+
+chord_nodes : (3, n_cn) int array, node index of each chord's nodes, ascending reference z
+chord_node_z : (3, n_cn) array, their reference z [m]
+pinion_chord, pinion_r, pinion_z0 : (n_p,), (n_p, 3), (n_p,) from `JackHouse`
+guide_chord, guide_r, guide_z0 : (n_gp,), (n_gp, 3), (n_gp,) from `JackHouse` (n_gp = 2 × 3)
+r_p, k_mesh, eps_mesh, n_teeth, c_mesh, backlash : pitch radius [m], mean mesh stiffness
+    [N/m], its variation ε [-], teeth [-], mesh damping [N s/m], total backlash [m]
+k_guide, c_guide, clearance : guide stiffness [N/m], damping [N s/m], clearance per side [m]
+"""
 
 
-def kernel_arguments(jacking: JackingParameters, guides: GuideParameters, house: JackHouse,
-                     chord_nodes, chord_node_z) -> InterfaceArgs:
-    """The trailing arguments of `interface_forces`, from ``chord_nodes`` on (`InterfaceArgs`)."""
+def interface_arrays(jacking: JackingParameters, guides: GuideParameters, house: JackHouse,
+                     chord_nodes, chord_node_z) -> InterfaceArrays:
+    """The jack house's `InterfaceArrays` from its parameters and the leg's chord nodes."""
     chord_nodes = np.ascontiguousarray(chord_nodes, dtype=np.int64)
     chord_node_z = np.ascontiguousarray(chord_node_z, dtype=float)
     if chord_nodes.shape != chord_node_z.shape or chord_nodes.shape[0] != N_CHORDS:
@@ -802,12 +806,13 @@ def kernel_arguments(jacking: JackingParameters, guides: GuideParameters, house:
                          "must both be (3, n_chord_nodes)")
     if chord_nodes.shape[1] < 2 or np.any(np.diff(chord_node_z, axis=1) <= 0.0):
         raise ValueError("chord_node_z must be strictly ascending along each chord (>= 2 nodes)")
-    return InterfaceArgs(chord_nodes, chord_node_z,
-                         house.pinion_chord, np.ascontiguousarray(house.pinion_r), house.pinion_z0,
-                         house.guide_chord, np.ascontiguousarray(house.guide_r), house.guide_z0,
-                         float(jacking.r_pinion), float(jacking.k_mesh), float(jacking.eps_mesh),
-                         float(jacking.n_teeth), float(jacking.c_mesh), float(jacking.backlash),
-                         float(guides.k_guide), float(guides.c_guide), float(guides.clearance))
+    return InterfaceArrays(
+        chord_nodes=chord_nodes, chord_node_z=chord_node_z, pinion_chord=house.pinion_chord,
+        pinion_r=np.ascontiguousarray(house.pinion_r), pinion_z0=house.pinion_z0,
+        guide_chord=house.guide_chord, guide_r=np.ascontiguousarray(house.guide_r), guide_z0=house.guide_z0,
+        r_p=float(jacking.r_pinion), k_mesh=float(jacking.k_mesh), eps_mesh=float(jacking.eps_mesh),
+        n_teeth=float(jacking.n_teeth), c_mesh=float(jacking.c_mesh), backlash=float(jacking.backlash),
+        k_guide=float(guides.k_guide), c_guide=float(guides.c_guide), clearance=float(guides.clearance))
 
 
 # --------------------------------------------------------------------------- outputs

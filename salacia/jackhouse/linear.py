@@ -154,7 +154,7 @@ def static_hanging_state(K_leg, f_gravity, nodes, jacking: JackingParameters, ho
     nodes : (n, 3) array
         Reference node positions [m] (for the rigid-body modes).
     jacking, house, chord_nodes, chord_node_z :
-        As in `kernel_arguments`.
+        As in `interface_arrays`.
     hull_q : (6,) array, optional
         Hull displacement (default: reference position).
     reference_node : int, optional

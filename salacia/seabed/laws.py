@@ -5,14 +5,14 @@ One job: the reaction the time integration applies, from penetration curves read
 footing stiffness; generation, file format and ``python -m salacia.seabed.curves
 generate`` live there).
 
-* `seabed_reaction` is a plain-array kernel (numba-compilable unchanged) returning the
-  reaction on the spudcan for the laws ``virgin`` (thesis: force only while moving into
-  the soil) and ``memory`` (plastic penetration and slip remembered, elastic
-  unload/reload with K_V = 2GB/(1−ν), SNAME 5-5A §5.5).
+* `seabed_reaction` is a kernel (numba-compilable unchanged: arrays, floats and its
+  `SeabedArrays`) returning the reaction on the spudcan for the laws ``virgin``
+  (thesis: force only while moving into the soil) and ``memory`` (plastic penetration
+  and slip remembered, elastic unload/reload with K_V = 2GB/(1−ν), SNAME 5-5A §5.5).
 * `update_history` advances the history after each *accepted* step, never inside the
   right-hand side; `initial_history` is the untouched seabed.
 * `SeabedParams` (``from_config``, ``from_curves``) gathers the curves and law settings
-  and hands the kernels their arguments (``kernel_args``, ``history_args``).
+  and builds the kernels' compiled arguments, one `SeabedArrays` (``arrays``) read by name.
 
 Conventions (docs/architecture.md): global z up, seabed at z = 0; penetration p is the
 depth of the spudcan *tip* below the seabed, p = max(0, -z_tip), z_tip = z_node - h/2.
@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -58,6 +59,7 @@ logger = logging.getLogger(__name__)
 
 __all__ = [
     "SeabedParams",
+    "SeabedArrays",
     "LAW_VIRGIN",
     "LAW_MEMORY",
     "ORIGIN_TOUCHDOWN",
@@ -79,9 +81,25 @@ LAWS = {"virgin": LAW_VIRGIN, "memory": LAW_MEMORY, "yield_surface": LAW_YIELD_S
 RADIATION_DAMPING = ("none", "lysmer")   # [seabed] radiationDamping (yield_surface only)
 ORIGINS = {"touchdown": ORIGIN_TOUCHDOWN, "global": ORIGIN_GLOBAL}
 
-# history array layout (float64, length HISTORY_SIZE)
+# history array layout (float64, length HISTORY_SIZE): the deepest penetration [m], the
+# origin of the lateral springs (base x0, y0 [m], rotations rx0, ry0 [rad]), touched (0/1)
 H_P_MAX, H_X0, H_Y0, H_RX0, H_RY0, H_TOUCHED = range(6)
 HISTORY_SIZE = 6
+
+SeabedArrays = namedtuple("SeabedArrays", [
+    "p_v", "v_v", "k_v", "p_h", "u_h", "h_h", "p_r", "th_r", "m_r", "u_yield", "th_yield",
+    "law", "origin", "v_band", "omega_band", "arm"])
+SeabedArrays.__doc__ = """The compiled arguments of `seabed_reaction` and `update_history` (SI units;
+a numba namedtuple, read by name), built by `SeabedParams.arrays`.
+
+p_v, v_v, k_v : (n_v,) penetration axis [m], virgin capacity V(p) [N], unload stiffness K_V(p) [N/m]
+p_h, u_h, h_h : (n_h,), (n_u,), (n_h, n_u) horizontal table H(u, p) [m, m, N]
+p_r, th_r, m_r : (n_r,), (n_t,), (n_r, n_t) rotational table M(θ, p) [m, rad, N m]
+u_yield, th_yield : (n_h,), (n_r,) slip thresholds of the memory law on p_h, p_r [m, rad]
+law : `LAW_VIRGIN` or `LAW_MEMORY`; origin : `ORIGIN_TOUCHDOWN` or `ORIGIN_GLOBAL`
+v_band : band of the virgin switch [m/s]; omega_band : its rotational band [rad/s]
+arm : distance from the node down to the point where the soil reaction acts [m] (h/2)
+"""
 
 
 # --------------------------------------------------------------------------- slip threshold
@@ -99,8 +117,8 @@ def row_yield(axis: np.ndarray, table: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- kernels
-# Plain-array kernels: numpy arrays and floats in, no attribute access, no exceptions,
-# so that numba.njit compiles them unchanged.
+# Kernels: numpy arrays, floats and a `SeabedArrays` namedtuple in, no exceptions, so
+# that numba.njit compiles them unchanged.
 
 
 @_jitable
@@ -175,23 +193,17 @@ def _lateral(e, e_dot, p, p_axis, c_axis, table, law, band):
 
 
 def seabed_reaction(z_tip, w_dot, x, y, u_dot, v_dot, rot_x, rot_y, rot_x_dot, rot_y_dot,
-                    history, p_v, v_v, k_v, p_h, u_h, h_h, p_r, th_r, m_r,
-                    law, origin, v_band, omega_band, arm):
-    """Seabed reaction on the spudcan node (plain-array kernel for the right-hand side).
+                    history, arrays):
+    """Seabed reaction on the spudcan node (kernel for the right-hand side).
 
     Parameters
     ----------
     z_tip : height of the spudcan tip [m] (seabed at 0); w_dot its vertical velocity [m/s]
     x, y, u_dot, v_dot : horizontal displacement and velocity of the spudcan node [m, m/s]
     rot_x, rot_y, rot_x_dot, rot_y_dot : node rotations and rates about x, y [rad, rad/s]
-    history : (6,) ``p_max, x0, y0, rx0, ry0, touched`` from `update_history`
-    p_v, v_v, k_v : (n_v,) penetration axis [m], V(p) [N], unload stiffness K_V(p) [N/m]
-    p_h, u_h, h_h : (n_h,), (n_u,), (n_h, n_u) horizontal table H(u, p) [m, m, N]
-    p_r, th_r, m_r : (n_r,), (n_t,), (n_r, n_t) rotational table M(θ, p) [m, rad, N m]
-    law : 0 virgin, 1 memory; origin : 0 touchdown, 1 global
-    v_band : band of the virgin switch [m/s] (vertical and horizontal); omega_band [rad/s]
-    arm : distance from the node down to the point where the soil reaction acts [m]
-          (the base, h/2); the base moves by (−arm θy, +arm θx) and the horizontal force
+    history : (6,) ``p_max, x0, y0, rx0, ry0, touched`` from `update_history` (``H_*``)
+    arrays : `SeabedArrays` of the soil and law; the reaction acts ``arm`` below the node
+          (the base, h/2): the base moves by (−arm θy, +arm θx) and the horizontal force
           adds arm × F to the node moment
 
     Returns
@@ -204,8 +216,10 @@ def seabed_reaction(z_tip, w_dot, x, y, u_dot, v_dot, rot_x, rot_y, rot_x_dot, r
     p = -z_tip
     if p <= 0.0:
         return force, moment, 0.0
+    law, arm = arrays.law, arrays.arm
+    p_v, v_v, k_v = arrays.p_v, arrays.v_v, arrays.k_v
     # vertical (docs/theory/seabed.md): virgin V(p) while moving down; memory elastic below p_max
-    p_max = history[0]
+    p_max = history[H_P_MAX]
     if law == LAW_MEMORY and p < p_max:
         v_peak = _interp_extrapolate(p_v, v_v, p_max)
         k_unload = _interp_extrapolate(p_v, k_v, p_max)
@@ -215,17 +229,19 @@ def seabed_reaction(z_tip, w_dot, x, y, u_dot, v_dot, rot_x, rot_y, rot_x_dot, r
     else:
         fz = _interp_extrapolate(p_v, v_v, p)
         if law == LAW_VIRGIN:
-            fz *= smooth_switch(-w_dot, v_band)
+            fz *= smooth_switch(-w_dot, arrays.v_band)
     force[2] = fz
     # horizontal and rotational from the origin (touchdown point, slipped for memory)
     x_b = x - arm * rot_y
     y_b = y + arm * rot_x
     xd_b = u_dot - arm * rot_y_dot
     yd_b = v_dot + arm * rot_x_dot
-    if history[5] > 0.5 or origin == ORIGIN_GLOBAL:
-        x0, y0, rx0, ry0 = history[1], history[2], history[3], history[4]
+    if history[H_TOUCHED] > 0.5 or arrays.origin == ORIGIN_GLOBAL:
+        x0, y0, rx0, ry0 = history[H_X0], history[H_Y0], history[H_RX0], history[H_RY0]
     else:
         x0, y0, rx0, ry0 = x_b, y_b, rot_x, rot_y
+    p_h, u_h, h_h, v_band = arrays.p_h, arrays.u_h, arrays.h_h, arrays.v_band
+    p_r, th_r, m_r, omega_band = arrays.p_r, arrays.th_r, arrays.m_r, arrays.omega_band
     fx = _lateral(x_b - x0, xd_b, p, p_h, u_h, h_h, law, v_band)
     fy = _lateral(y_b - y0, yd_b, p, p_h, u_h, h_h, law, v_band)
     mx = _lateral(rot_x - rx0, rot_x_dot, p, p_r, th_r, m_r, law, omega_band)
@@ -248,49 +264,48 @@ def _slip(e_origin, value, limit):
     return e_origin
 
 
-def update_history(history, z_tip, x, y, rot_x, rot_y, p_h, u_yield, p_r, th_yield,
-                   law, origin, arm):
-    """History after an accepted step (plain-array kernel; never call inside the right-hand side).
+def update_history(history, z_tip, x, y, rot_x, rot_y, arrays):
+    """History after an accepted step (kernel; never call inside the right-hand side).
 
     * p_max = max(p_max, p) (both laws; the memory law uses it).
     * Touchdown (p > 0, not yet touched): origin = base position and rotations
       (``origin`` touchdown) or 0 (global).  virgin: lifting clear (p <= 0) clears the
       touchdown, so every impact starts from its own touchdown point; memory: kept.
     * memory: spring-slider slip, the origin follows so that |offset| <= the yield
-      displacement of the current row (``u_yield``/``th_yield`` from `row_yield`).
+      displacement of the current row (`SeabedArrays` ``u_yield``/``th_yield``, `row_yield`).
 
-    ``u_yield`` (n_h,) [m] and ``th_yield`` (n_r,) [rad] on the axes ``p_h``, ``p_r``.
-    Returns a new (6,) array.
+    ``arrays``: the `SeabedArrays` of `seabed_reaction`.  Returns a new (6,) array.
     """
+    law, arm = arrays.law, arrays.arm
     new = history.copy()
     p = -z_tip
     x_b = x - arm * rot_y
     y_b = y + arm * rot_x
     if p <= 0.0:
         if law == LAW_VIRGIN:
-            new[5] = 0.0
+            new[H_TOUCHED] = 0.0
         return new
-    if new[5] < 0.5:
-        new[5] = 1.0
-        if origin == ORIGIN_TOUCHDOWN:
-            new[1] = x_b
-            new[2] = y_b
-            new[3] = rot_x
-            new[4] = rot_y
+    if new[H_TOUCHED] < 0.5:
+        new[H_TOUCHED] = 1.0
+        if arrays.origin == ORIGIN_TOUCHDOWN:
+            new[H_X0] = x_b
+            new[H_Y0] = y_b
+            new[H_RX0] = rot_x
+            new[H_RY0] = rot_y
         else:
-            new[1] = 0.0
-            new[2] = 0.0
-            new[3] = 0.0
-            new[4] = 0.0
-    if p > new[0]:
-        new[0] = p
+            new[H_X0] = 0.0
+            new[H_Y0] = 0.0
+            new[H_RX0] = 0.0
+            new[H_RY0] = 0.0
+    if p > new[H_P_MAX]:
+        new[H_P_MAX] = p
     if law == LAW_MEMORY:
-        uy = interp_clamped(p_h, u_yield, p)
-        ty = interp_clamped(p_r, th_yield, p)
-        new[1] = _slip(new[1], x_b, uy)
-        new[2] = _slip(new[2], y_b, uy)
-        new[3] = _slip(new[3], rot_x, ty)
-        new[4] = _slip(new[4], rot_y, ty)
+        uy = interp_clamped(arrays.p_h, arrays.u_yield, p)
+        ty = interp_clamped(arrays.p_r, arrays.th_yield, p)
+        new[H_X0] = _slip(new[H_X0], x_b, uy)
+        new[H_Y0] = _slip(new[H_Y0], y_b, uy)
+        new[H_RX0] = _slip(new[H_RX0], rot_x, ty)
+        new[H_RY0] = _slip(new[H_RY0], rot_y, ty)
     return new
 
 
@@ -449,25 +464,16 @@ class SeabedParams:
             raise InputError(problems, "config vs seabed curves")
         return params
 
-    def kernel_args(self) -> tuple:
-        """The array/float arguments of `seabed_reaction` after ``history``, in order."""
+    def arrays(self) -> SeabedArrays:
+        """The compiled arguments of `seabed_reaction` and `update_history`."""
         c = self.curves
-        return (c.p_vertical, c.v_vertical, self.k_v, c.p_horizontal, c.u_horizontal,
-                c.h_horizontal, c.p_rotational, c.theta_rotational, c.m_rotational,
-                self.law, self.origin, self.v_band, self.omega_band, self.arm)
+        return SeabedArrays(
+            p_v=c.p_vertical, v_v=c.v_vertical, k_v=self.k_v, p_h=c.p_horizontal, u_h=c.u_horizontal,
+            h_h=c.h_horizontal, p_r=c.p_rotational, th_r=c.theta_rotational, m_r=c.m_rotational,
+            u_yield=self.u_yield, th_yield=self.th_yield, law=int(self.law), origin=int(self.origin),
+            v_band=float(self.v_band), omega_band=float(self.omega_band), arm=float(self.arm))
 
-    def yield_args(self) -> tuple:
-        """The arguments of `seabed_yield.yield_surface_reaction` and
-        `seabed_yield.update_yield_history` after ``history``, in order."""
-        return self.yield_surface.kernel_args()
-
-    def yield_damped_args(self) -> tuple:
-        """The arguments of `seabed_yield.yield_surface_reaction_damped` after ``history``:
-        `yield_args` and the dashpot c_v [N s/m] (0 unless ``radiationDamping = lysmer``)."""
-        return self.yield_surface.damped_kernel_args()
-
-    def history_args(self) -> tuple:
-        """The array/int/float arguments of `update_history` after the state, in order."""
-        c = self.curves
-        return (c.p_horizontal, self.u_yield, c.p_rotational, self.th_yield,
-                self.law, self.origin, self.arm)
+    def yield_arrays(self):
+        """The compiled arguments of the yield-surface kernels (`YieldSurfaceArrays`, with the
+        dashpot c_v [N s/m], 0 unless ``radiationDamping = lysmer``)."""
+        return self.yield_surface.arrays()

@@ -48,7 +48,8 @@ the load reference point (H_x M_y > 0, a leg pushed over).
 * No tension: V_trial = K_V (w − w_p) <= 0 gives no reaction; the surface closes at
   V = 0 and V = V0, so H and M vanish with V.
 
-Kernels (plain arrays and floats; ``numba.njit(cache=True)`` compiles them unchanged):
+Kernels (arrays, floats and a `YieldSurfaceArrays`; ``numba.njit(cache=True)`` compiles them
+unchanged):
 `yield_surface_reaction` is a pure function of the total displacements and the
 history (call it inside the right-hand side); `update_yield_history` runs the same
 return map and commits it (call it after each accepted step); `initial_yield_history`
@@ -69,6 +70,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,6 +84,7 @@ logger = logging.getLogger(__name__)
 __all__ = [
     "interp_clamped",
     "YieldSurfaceParams",
+    "YieldSurfaceArrays",
     "SURFACES",
     "YIELD_HISTORY_SIZE",
     "YH_WP",
@@ -105,9 +108,27 @@ __all__ = [
     "soil_density_from_curves",
 ]
 
-# history array layout (float64, length YIELD_HISTORY_SIZE)
+# history array layout (float64, length YIELD_HISTORY_SIZE): plastic penetration w_p [m],
+# plastic displacements u_px, u_py [m] and rotations θ_px, θ_py [rad], plastic work W_p [J]
 YH_WP, YH_UPX, YH_UPY, YH_THPX, YH_THPY, YH_WORK = range(6)
 YIELD_HISTORY_SIZE = 6
+
+YieldSurfaceArrays = namedtuple("YieldSurfaceArrays", [
+    "p_v", "v_v", "k_v", "k_h", "k_m", "diameter", "h0", "m0", "ecc", "beta1", "beta2",
+    "h_cone", "p_floor", "c_v"])
+YieldSurfaceArrays.__doc__ = """The compiled arguments of the yield-surface kernels (SI units; a numba
+namedtuple, read by name), built by `YieldSurfaceParams.arrays`.
+
+p_v, v_v : (n,) penetration axis [m] and vertical capacity V_c [N] (hardening law)
+k_v, k_h, k_m : elastic stiffnesses of the full diameter D [N/m, N/m, N m/rad]; the
+    kernels scale them to the contact diameter D(w_p) (× D(w_p)/D, × D(w_p)/D, × (D(w_p)/D)³)
+diameter : spudcan diameter D = 2R [m] (the surface's moment scale)
+h0, m0, ecc, beta1, beta2 : surface shape (`SURFACES`)
+h_cone : height of the conical underside R tanα [m]; 0: flat, D(w_p) = D throughout
+p_floor : penetration [m] of the floor diameter, D(w_p) = D max(w_p, p_floor)/h_cone
+c_v : vertical radiation dashpot of the full diameter [N s/m] (`radiation_dashpot`; 0: none),
+    used by `yield_surface_reaction_damped` only
+"""
 
 # states of the return map (last item of `return_map`)
 STATE_FREE = 0      # V_trial <= 0: out of contact, no reaction
@@ -133,7 +154,7 @@ _BRENT_RTOL = 1.0e-14
 
 
 # --------------------------------------------------------------------------- kernels
-# Plain-array kernels: numpy arrays and floats in, no attribute access, no exceptions,
+# Kernels: numpy arrays, floats and a `YieldSurfaceArrays` namedtuple in, no exceptions,
 # so that numba.njit compiles them unchanged (the helpers are register_jitable).
 
 
@@ -439,16 +460,15 @@ def yield_function(v_load, h_x, h_y, m_x, m_y, v0, diameter, h0, m0, ecc, beta1,
 
 
 @_jitable
-def return_map(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diameter, h0, m0,
-               ecc, beta1, beta2, h_cone, p_floor):
-    """The return map shared by the reaction and the history update (plain-array kernel).
+def return_map(w, u_x, u_y, th_x, th_y, history, arrays):
+    """The return map shared by the reaction and the history update (kernel).
 
     Returns ``(V, Hx, Hy, Mx, My, w_p, u_px, u_py, θ_px, θ_py, state)``: the loads *on
     the footing* in Martin & Houlsby's sense (V >= 0 pressing down into the soil,
     H = K_H (u − u_p), M = K_M (θ − θ_p)), the plastic displacements after the step and
     the `STATE_*` code.  Out of contact (``STATE_FREE``) the loads are 0 and the lateral
     plastic displacements follow the spudcan (u_p = u, θ_p = θ: no lateral memory
-    across a lift-off).  Arguments as `yield_surface_reaction`.
+    across a lift-off).  Arguments as `yield_surface_reaction` (``arrays.c_v`` unused).
 
     Stiffness of the contact diameter D(w_p) (`_d_ratio`): vertically at the returned
     w_p (V = K_V(w_p)(w − w_p) holds at every state, so the reaction is continuous
@@ -456,15 +476,19 @@ def return_map(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diamet
     w_p and the returned u_p, θ_p are expressed with those at the returned w_p (H, M
     continuous across the commit; K_H, K_M lag one step behind the growth of D).
     """
-    w_p = history[0]
+    p_v, v_v, k_v, diameter = arrays.p_v, arrays.v_v, arrays.k_v, arrays.diameter
+    h0, m0, ecc, beta1, beta2 = arrays.h0, arrays.m0, arrays.ecc, arrays.beta1, arrays.beta2
+    h_cone, p_floor = arrays.h_cone, arrays.p_floor
+    w_p = history[YH_WP]
     r_0 = _d_ratio(w_p, h_cone, p_floor)
+    k_h = arrays.k_h
     k_h = k_h * r_0
-    k_m_full = k_m
-    k_m = k_m * r_0 ** 3
+    k_m_full = arrays.k_m
+    k_m = k_m_full * r_0 ** 3
     v_tr = k_v * r_0 * (w - w_p)
     if v_tr <= 0.0:   # (NaN falls through and propagates)
         return 0.0, 0.0, 0.0, 0.0, 0.0, w_p, u_x, u_y, th_x, th_y, STATE_FREE
-    u_px, u_py, th_px, th_py = history[1], history[2], history[3], history[4]
+    u_px, u_py, th_px, th_py = history[YH_UPX], history[YH_UPY], history[YH_THPX], history[YH_THPY]
     l_m = diameter * m0
     # scaled elastic trial s = (Hx/h0, Hy/h0, Mx/(D m0), My/(D m0)) [N]; C = S K S [N/m]
     s1 = k_h * (u_x - u_px) / h0
@@ -577,8 +601,7 @@ def return_map(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diamet
             th_x - m_x / k_m, th_y - m_y / k_m, state)
 
 
-def yield_surface_reaction(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diameter,
-                           h0, m0, ecc, beta1, beta2, h_cone, p_floor):
+def yield_surface_reaction(w, u_x, u_y, th_x, th_y, history, arrays):
     """Seabed reaction on the spudcan from the yield-surface model (pure; call in the RHS).
 
     Parameters
@@ -586,15 +609,8 @@ def yield_surface_reaction(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h,
     w : penetration of the load reference point [m], positive down (< 0 above the seabed)
     u_x, u_y : its horizontal displacements [m]; th_x, th_y : rotations about x, y [rad]
     history : (6,) ``w_p, u_px, u_py, θ_px, θ_py, W_p`` (`initial_yield_history`,
-              `update_yield_history`); not modified
-    p_v, v_v : (n,) penetration axis [m] and vertical capacity V_c [N] (hardening law)
-    k_v, k_h, k_m : elastic stiffnesses of the full diameter D [N/m, N/m, N m/rad]; the
-              kernel scales them to the contact diameter D(w_p) (× D(w_p)/D, × D(w_p)/D,
-              × (D(w_p)/D)³)
-    diameter : spudcan diameter D = 2R [m] (the surface's moment scale)
-    h0, m0, ecc, beta1, beta2 : surface shape (`SURFACES`)
-    h_cone : height of the conical underside R tanα [m]; 0: flat, D(w_p) = D throughout
-    p_floor : penetration [m] of the floor diameter, D(w_p) = D max(w_p, p_floor)/h_cone
+              `update_yield_history`, ``YH_*``); not modified
+    arrays : `YieldSurfaceArrays` of the soil and the surface (its ``c_v`` unused here)
 
     Returns
     -------
@@ -603,9 +619,8 @@ def yield_surface_reaction(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h,
     (Mx, My) = −M opposing the elastic rotation (seabed.py's sign convention); all zero
     out of contact.
     """
-    out = return_map(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diameter, h0,
-                     m0, ecc, beta1, beta2, h_cone, p_floor)
-    return out[0], -out[1], -out[2], -out[3], -out[4]
+    v_load, h_x, h_y, m_x, m_y, _, _, _, _, _, _ = return_map(w, u_x, u_y, th_x, th_y, history, arrays)
+    return v_load, -h_x, -h_y, -m_x, -m_y
 
 
 @_jitable
@@ -637,8 +652,7 @@ def _dashpot_vertical(v_s, q, v0, v_target, beta1, beta2, b12):
     return min(max(v, lo), hi)
 
 
-def yield_surface_reaction_damped(w, u_x, u_y, th_x, th_y, w_dot, history, p_v, v_v, k_v, k_h, k_m,
-                                  diameter, h0, m0, ecc, beta1, beta2, h_cone, p_floor, c_v):
+def yield_surface_reaction_damped(w, u_x, u_y, th_x, th_y, w_dot, history, arrays):
     """`yield_surface_reaction` with the foundation's vertical radiation dashpot (pure; RHS).
 
     The dashpot c_V(w_p) = c_v (D(w_p)/D)² (Lysmer's analog of the contact disc,
@@ -652,37 +666,35 @@ def yield_surface_reaction_damped(w, u_x, u_y, th_x, th_y, w_dot, history, p_v, 
     unchanged: the dashpot's dissipation is not in ``W_p``.
 
     Parameters as `yield_surface_reaction`, and ``w_dot`` the penetration rate [m/s]
-    (positive down into the soil), ``c_v`` the dashpot of the full diameter D [N s/m]
-    (0: `yield_surface_reaction` exactly).  Returns (V, Hx, Hy, Mx, My) on the spudcan
+    (positive down into the soil); ``arrays.c_v`` is the dashpot of the full diameter D
+    [N s/m] (0: `yield_surface_reaction` exactly).  Returns (V, Hx, Hy, Mx, My) on the spudcan
     (`yield_surface_reaction`'s convention); H and M are those of the surface model.
     """
-    out = return_map(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diameter, h0,
-                     m0, ecc, beta1, beta2, h_cone, p_floor)
-    v_load = out[0]
-    if c_v > 0.0 and out[10] != STATE_FREE and w_dot != 0.0:
-        w_p = out[5]
-        r = _d_ratio(w_p, h_cone, p_floor)
-        v0 = interp_clamped(p_v, v_v, w_p)
-        l_m = diameter * m0
-        q = _q(out[1] / h0, out[2] / h0, out[3] / l_m, out[4] / l_m, ecc)
+    v_load, h_x, h_y, m_x, m_y, w_p, _, _, _, _, state = return_map(w, u_x, u_y, th_x, th_y, history, arrays)
+    c_v = arrays.c_v
+    if c_v > 0.0 and state != STATE_FREE and w_dot != 0.0:
+        h0, m0, beta1, beta2 = arrays.h0, arrays.m0, arrays.beta1, arrays.beta2
+        r = _d_ratio(w_p, arrays.h_cone, arrays.p_floor)
+        v0 = interp_clamped(arrays.p_v, arrays.v_v, w_p)
+        l_m = arrays.diameter * m0
+        q = _q(h_x / h0, h_y / h0, m_x / l_m, m_y / l_m, arrays.ecc)
         b12 = (beta1 + beta2) ** (beta1 + beta2) / (beta1 ** beta1 * beta2 ** beta2)
         v_load = _dashpot_vertical(v_load, q, v0, v_load + c_v * r * r * w_dot, beta1, beta2, b12)
-    return v_load, -out[1], -out[2], -out[3], -out[4]
+    return v_load, -h_x, -h_y, -m_x, -m_y
 
 
-def update_yield_history(w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diameter,
-                         h0, m0, ecc, beta1, beta2, h_cone, p_floor):
-    """History after an accepted step (plain-array kernel; never inside the right-hand side).
+def update_yield_history(w, u_x, u_y, th_x, th_y, history, arrays):
+    """History after an accepted step (kernel; never inside the right-hand side).
 
     The return map of `yield_surface_reaction` committed: plastic displacements
     w_p, u_p, θ_p of the returned state (unchanged when elastic; out of contact the
     lateral ones follow the spudcan), and the plastic work
     W_p += V Δw_p + H·Δu_p + M·Δθ_p [J] (backward Euler, loads at the end of the step;
-    >= 0 by the flow rule).  Returns a new (6,) array.
+    >= 0 by the flow rule).  ``arrays``: the `YieldSurfaceArrays` (its ``c_v`` unused).
+    Returns a new (6,) array.
     """
     (v_load, h_x, h_y, m_x, m_y, w_p, u_px, u_py, th_px, th_py, _) = return_map(
-        w, u_x, u_y, th_x, th_y, history, p_v, v_v, k_v, k_h, k_m, diameter, h0, m0, ecc, beta1,
-        beta2, h_cone, p_floor)
+        w, u_x, u_y, th_x, th_y, history, arrays)
     new = history.copy()
     new[YH_WP] = w_p
     new[YH_UPX] = u_px
@@ -736,7 +748,7 @@ def _surface(soil: str, surface):
 
 @dataclass(frozen=True, eq=False)
 class YieldSurfaceParams:
-    """Everything the yield-surface kernels need, SI units (`kernel_args`).
+    """Everything the yield-surface kernels need, SI units (`arrays`).
 
     ``p_vertical``, ``v_vertical``: the hardening curve V_c(w_p) [m, N];
     ``h0, m0, ecc, beta1, beta2``: the surface (`SURFACES`); ``diameter`` D [m];
@@ -748,7 +760,7 @@ class YieldSurfaceParams:
     D(w_p) = D), ``p_floor`` [m] the penetration of the floor diameter (> 0 with a cone).
     ``c_v`` [N s/m]: the vertical radiation dashpot of the full diameter
     (`radiation_dashpot`; 0: none), scaled by (D(w_p)/D)² in
-    `yield_surface_reaction_damped` (`damped_kernel_args`).
+    `yield_surface_reaction_damped`.
     """
 
     p_vertical: np.ndarray
@@ -887,15 +899,13 @@ class YieldSurfaceParams:
         r = self.contact_diameter(w_p) / self.diameter
         return self.k_v * r, self.k_h * r, self.k_m * r ** 3
 
-    def kernel_args(self) -> tuple:
-        """The arguments of the kernels after ``history``, in order."""
-        return (self.p_vertical, self.v_vertical, self.k_v, self.k_h, self.k_m, self.diameter,
-                self.h0, self.m0, self.ecc, self.beta1, self.beta2, self.cone_height, self.p_floor)
-
-    def damped_kernel_args(self) -> tuple:
-        """The arguments of `yield_surface_reaction_damped` after ``history``: `kernel_args`
-        and ``c_v``."""
-        return self.kernel_args() + (self.c_v,)
+    def arrays(self) -> YieldSurfaceArrays:
+        """The compiled arguments of the kernels (`YieldSurfaceArrays`)."""
+        return YieldSurfaceArrays(
+            p_v=self.p_vertical, v_v=self.v_vertical, k_v=float(self.k_v), k_h=float(self.k_h),
+            k_m=float(self.k_m), diameter=float(self.diameter), h0=float(self.h0), m0=float(self.m0),
+            ecc=float(self.ecc), beta1=float(self.beta1), beta2=float(self.beta2),
+            h_cone=float(self.cone_height), p_floor=float(self.p_floor), c_v=float(self.c_v))
 
     def dashpot(self, w_p):
         """c_V(w_p) = c_v (D(w_p)/D)² [N s/m] of the contact diameter (array or float)."""
