@@ -68,7 +68,8 @@ if os.environ.get("SALACIA_MATHJAX_PATH"):
 
 html_theme = "alabaster"
 html_title = "Salacia"
-html_static_path: list[str] = []
+html_static_path = ["_static"]
+html_css_files = ["salacia.css"]  # wide tables scroll
 html_theme_options = {
     "description": "Leg lowering, spudcan impacts and the start of hull lifting of a jack-up "
                    "wind turbine installation vessel",

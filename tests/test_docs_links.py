@@ -205,3 +205,13 @@ def test_docstring_shapes_become_literals_so_sphinx_makes_no_links_of_their_symb
     assert shape("x : see ``(a, b)`` and (n,)") == "x : see ``(a, b)`` and ``(n,)``"
     assert shape("plain prose (a, b) is not a field") == "plain prose (a, b) is not a field"
     assert shape("f : float (1/s)") == "f : float (1/s)"
+
+
+def test_no_control_characters_in_the_text_files():
+    """A stray escape (``"\\a"`` of ``\\approx`` written through a Python string) puts a control
+    character into a page, which the browser shows as a box in the middle of an equation."""
+    control = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
+    hits = [f"{_rel(p)}:{n}" for p in _matching(CHECKED)
+            for n, line in enumerate(p.read_text(encoding="utf-8", errors="replace").splitlines(), 1)
+            if control.search(line)]
+    assert not hits, "control characters at:\n" + "\n".join(hits)

@@ -786,13 +786,16 @@ InterfaceArrays.__doc__ = """The compiled arguments of `interface_forces`, `cont
 `rack_slope` and `guide_slope` for one jack house (SI units; a numba namedtuple, read by
 name), built by `interface_arrays`.
 
-chord_nodes : (3, n_cn) int array, node index of each chord's nodes, ascending reference z
-chord_node_z : (3, n_cn) array, their reference z [m]
-pinion_chord, pinion_r, pinion_z0 : (n_p,), (n_p, 3), (n_p,) from `JackHouse`
-guide_chord, guide_r, guide_z0 : (n_gp,), (n_gp, 3), (n_gp,) from `JackHouse` (n_gp = 2 × 3)
-r_p, k_mesh, eps_mesh, n_teeth, c_mesh, backlash : pitch radius [m], mean mesh stiffness
-    [N/m], its variation ε [-], teeth [-], mesh damping [N s/m], total backlash [m]
-k_guide, c_guide, clearance : guide stiffness [N/m], damping [N s/m], clearance per side [m]
+- ``chord_nodes``: (3, n_cn) int array, node index of each chord's nodes, ascending reference z
+- ``chord_node_z``: (3, n_cn) array, their reference z [m]
+- ``pinion_chord``, ``pinion_r``, ``pinion_z0``: (n_p,), (n_p, 3), (n_p,) from `JackHouse`
+- ``guide_chord``, ``guide_r``, ``guide_z0``: (n_gp,), (n_gp, 3), (n_gp,) from `JackHouse`
+  (n_gp = 2 × 3)
+- ``r_p``, ``k_mesh``, ``eps_mesh``, ``n_teeth``, ``c_mesh``, ``backlash``: pitch radius [m],
+  mean mesh stiffness [N/m], its variation ε [-], teeth [-], mesh damping [N s/m], total
+  backlash [m]
+- ``k_guide``, ``c_guide``, ``clearance``: guide stiffness [N/m], damping [N s/m], clearance
+  per side [m]
 """
 
 

@@ -92,13 +92,14 @@ SeabedArrays = namedtuple("SeabedArrays", [
 SeabedArrays.__doc__ = """The compiled arguments of `seabed_reaction` and `update_history` (SI units;
 a numba namedtuple, read by name), built by `SeabedParams.arrays`.
 
-p_v, v_v, k_v : (n_v,) penetration axis [m], virgin capacity V(p) [N], unload stiffness K_V(p) [N/m]
-p_h, u_h, h_h : (n_h,), (n_u,), (n_h, n_u) horizontal table H(u, p) [m, m, N]
-p_r, th_r, m_r : (n_r,), (n_t,), (n_r, n_t) rotational table M(θ, p) [m, rad, N m]
-u_yield, th_yield : (n_h,), (n_r,) slip thresholds of the memory law on p_h, p_r [m, rad]
-law : `LAW_VIRGIN` or `LAW_MEMORY`; origin : `ORIGIN_TOUCHDOWN` or `ORIGIN_GLOBAL`
-v_band : band of the virgin switch [m/s]; omega_band : its rotational band [rad/s]
-arm : distance from the node down to the point where the soil reaction acts [m] (h/2)
+- ``p_v``, ``v_v``, ``k_v``: (n_v,) penetration axis [m], virgin capacity V(p) [N], unload
+  stiffness K_V(p) [N/m]
+- ``p_h``, ``u_h``, ``h_h``: (n_h,), (n_u,), (n_h, n_u) horizontal table H(u, p) [m, m, N]
+- ``p_r``, ``th_r``, ``m_r``: (n_r,), (n_t,), (n_r, n_t) rotational table M(θ, p) [m, rad, N m]
+- ``u_yield``, ``th_yield``: (n_h,), (n_r,) slip thresholds of the memory law on p_h, p_r [m, rad]
+- ``law``: `LAW_VIRGIN` or `LAW_MEMORY`; ``origin``: `ORIGIN_TOUCHDOWN` or `ORIGIN_GLOBAL`
+- ``v_band``: band of the virgin switch [m/s]; ``omega_band``: its rotational band [rad/s]
+- ``arm``: distance from the node down to the point where the soil reaction acts [m] (h/2)
 """
 
 

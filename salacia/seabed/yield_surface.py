@@ -119,15 +119,15 @@ YieldSurfaceArrays = namedtuple("YieldSurfaceArrays", [
 YieldSurfaceArrays.__doc__ = """The compiled arguments of the yield-surface kernels (SI units; a numba
 namedtuple, read by name), built by `YieldSurfaceParams.arrays`.
 
-p_v, v_v : (n,) penetration axis [m] and vertical capacity V_c [N] (hardening law)
-k_v, k_h, k_m : elastic stiffnesses of the full diameter D [N/m, N/m, N m/rad]; the
-    kernels scale them to the contact diameter D(w_p) (× D(w_p)/D, × D(w_p)/D, × (D(w_p)/D)³)
-diameter : spudcan diameter D = 2R [m] (the surface's moment scale)
-h0, m0, ecc, beta1, beta2 : surface shape (`SURFACES`)
-h_cone : height of the conical underside R tanα [m]; 0: flat, D(w_p) = D throughout
-p_floor : penetration [m] of the floor diameter, D(w_p) = D max(w_p, p_floor)/h_cone
-c_v : vertical radiation dashpot of the full diameter [N s/m] (`radiation_dashpot`; 0: none),
-    used by `yield_surface_reaction_damped` only
+- ``p_v``, ``v_v``: (n,) penetration axis [m] and vertical capacity V_c [N] (hardening law)
+- ``k_v``, ``k_h``, ``k_m``: elastic stiffnesses of the full diameter D [N/m, N/m, N m/rad]; the
+  kernels scale them to the contact diameter D(w_p) (× D(w_p)/D, × D(w_p)/D, × (D(w_p)/D)³)
+- ``diameter``: spudcan diameter D = 2R [m] (the surface's moment scale)
+- ``h0``, ``m0``, ``ecc``, ``beta1``, ``beta2``: surface shape (`SURFACES`)
+- ``h_cone``: height of the conical underside R tanα [m]; 0: flat, D(w_p) = D throughout
+- ``p_floor``: penetration [m] of the floor diameter, D(w_p) = D max(w_p, p_floor)/h_cone
+- ``c_v``: vertical radiation dashpot of the full diameter [N s/m] (`radiation_dashpot`;
+  0: none), used by `yield_surface_reaction_damped` only
 """
 
 # states of the return map (last item of `return_map`)
