@@ -66,7 +66,7 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         for w in range(args.windows):
             triton._window_electrics(y_m, lam_s, lam_r, 0.05 + w * m * sim.T_s, m, sim.T_s, f0, tau0, P, c, dc,
-                                     sim.dc_args, np.zeros(n_p), books, False, np.zeros((n_p, 2)), np.zeros(n_p),
+                                     sim.bus, np.zeros(n_p), books, False, np.zeros((n_p, 2)), np.zeros(n_p),
                                      np.zeros(n_p), np.zeros(n_p), ext, sim.trip_args, trip_rec.copy())
         return (time.perf_counter() - t0) / (args.windows * m) * 1e6
 

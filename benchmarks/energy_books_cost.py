@@ -30,9 +30,9 @@ HERE = Path(__file__).resolve().parent
 
 
 @nb.njit
-def _loop_books(n, books, dc, dc_args, ls, lr, u0, omega_u, omega_m, P, ext):
+def _loop_books(n, books, dc, bus, ls, lr, u0, omega_u, omega_m, P, ext):
     for _ in range(n):
-        book_electrics(books, dc, dc_args, ls, lr, ls, lr, u0, omega_u, omega_m, omega_m, 4e-5, P, ext, 0.0)
+        book_electrics(books, dc, bus, ls, lr, ls, lr, u0, omega_u, omega_m, omega_m, 4e-5, P, ext, 0.0)
 
 
 @nb.njit
@@ -53,7 +53,7 @@ def measure(dc_link: str, n: int, repeats: int) -> dict:
     lr, u0 = 0.95 * ls, 300.0 * rng.normal(size=(m, 2))
     omega_u, omega_m = np.zeros(m), np.full(m, 90.0)
     books, dc = drive_energy.new_books(), np.array([600.0, 0.0])
-    args = (books, dc, sim.dc_args, ls, lr, u0, omega_u, omega_m, sim.P, sim.extremes)
+    args = (books, dc, sim.bus, ls, lr, u0, omega_u, omega_m, sim.P, sim.extremes)
     _loop_books(10, *args)
     _loop_electrics(10, ls, lr, u0, omega_u, omega_m, sim.P)
     t_books, t_elec = [], []

@@ -39,6 +39,7 @@ from scipy.integrate import RK45
 
 from salacia.drives.control import controllers as control
 from salacia.drives.control import kernels as control_kernels
+from salacia.drives import dclink
 from salacia.drives import energy as drive_energy
 from salacia.jackhouse import contacts as jacking
 from salacia.leg import truss as leg
@@ -83,11 +84,11 @@ _ramp_nb = nb.njit(cache=True)(control_kernels.setpoint_ramp)
 
 
 @nb.njit(cache=True)
-def book_electrics(books, dc, dc_args, ls0, lr0, ls1, lr1, u0, omega_u, om0, om1, dt, P, ext, t):
+def book_electrics(books, dc, bus, ls0, lr0, ls1, lr1, u0, omega_u, om0, om1, dt, P, ext, t):
     """One sample's energy books and the shared bus (`drive_energy.book_sample`); the bus
     voltage's peak into the run's extremes at the sample's end ``t`` [s]."""
     mp = P.machines
-    drive_energy.book_sample(books, dc, dc_args, ls0, lr0, ls1, lr1, u0, omega_u, om0, om1, dt, mp.R_s, mp.R_r,
+    drive_energy.book_sample(books, dc, bus, ls0, lr0, ls1, lr1, u0, omega_u, om0, om1, dt, mp.R_s, mp.R_r,
                              mp.L_s, mp.L_r, mp.L_m, mp.pole_pairs)
     track_dc_link(t, dc[0], ext)
 
@@ -340,7 +341,7 @@ def _torque_line(tau, m):
 
 
 @nb.njit(cache=True)
-def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, f_start, tau_start, P, ctl, dc, dc_args,
+def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, f_start, tau_start, P, ctl, dc, bus,
                       switch_count, books, held, u_held, om_u_held, omega_e_held, n_sw_held, ext, trip_args, trip):
     """Controller samples and exact electrical steps over one fast-path window (compiled).
 
@@ -399,7 +400,7 @@ def _window_electrics(y_m, lam_s, lam_r, t0, m, T_s, f_start, tau_start, P, ctl,
         switch_count += n_sw
         machine.held_sample(lam_s, lam_r, u0, om_u, om_mid, T_s, mp.R_s, mp.R_r, mp.L_s, mp.L_r, mp.L_m,
                             mp.pole_pairs, i_s, tau_j, e_t, e_cu, e_ag, dW)
-        drive_energy.book_energies(books, dc, dc_args, e_t, e_cu, e_ag, dW, T_s)
+        drive_energy.book_energies(books, dc, bus, e_t, e_cu, e_ag, dW, T_s)
         track_dc_link(tj + T_s, dc[0], ext)
         track_machines(tj + T_s, i_s, tau_j, ext)
         tau[j + 1] = tau_j
@@ -430,7 +431,7 @@ N_PROF = 5
 
 
 @nb.njit(cache=True, nogil=True)
-def _run_windows(y, k0, n_samples, n_win, T_s, history, h, rtol, atol, h_min, P, ctl, dc, dc_args, switch_count,
+def _run_windows(y, k0, n_samples, n_win, T_s, history, h, rtol, atol, h_min, P, ctl, dc, bus, switch_count,
                  books, held, u_held, om_u_held, omega_e_held, n_sw_held, monitors, ext, trip_args, trip, prof):
     """The fast path over ``n_samples`` controller samples from sample ``k0`` (compiled; module
     docstring): windows of ``n_win`` samples, each the controller samples and exact electrical
@@ -465,7 +466,7 @@ def _run_windows(y, k0, n_samples, n_win, T_s, history, h, rtol, atol, h_min, P,
         first = held and done == 0
         t_clock = _elapsed(prof, -1, 0.0)
         tau, lam_s, lam_r, omega_e, v_leg = _window_electrics(
-            y_m, lam_s, lam_r, t_w, m, T_s, f_prev, tau_prev, P, ctl, dc, dc_args, switch_count, books, first,
+            y_m, lam_s, lam_r, t_w, m, T_s, f_prev, tau_prev, P, ctl, dc, bus, switch_count, books, first,
             u_held, om_u_held, omega_e_held, n_sw_held, ext, trip_args, trip)
         t_clock = _elapsed(prof, PROF_ELECTRICS, t_clock)
         m = tau.shape[0] - 1  # the samples done (a machine trip ends the window at its sample)
@@ -668,7 +669,7 @@ class Simulation:
         self.P = build_plant(model, self.bases, cfg, options)
         self.v_dc = float(cfg.inverter.dc_voltage)  # the bus at t = 0 (its no-load voltage)
         self.dc_link = model.dc_link
-        self.dc_args = self.dc_link.kernel_args() if self.dc_link is not None else np.zeros(0)
+        self.bus = dclink.bus_arrays(self.dc_link)
         self.f_s = float(cfg.control.sampling_frequency)
         self.T_s = 1.0 / self.f_s
         k_detail = cfg.vessel.detail_leg
@@ -904,7 +905,7 @@ class Simulation:
         (`book_electrics`, with the rotor speeds at both ends)."""
         b = self.layout.blocks
         f64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
-        book_electrics(books, self.dc, self.dc_args, f64(y0[b["flux_s_ab"]].reshape(-1, 2)),
+        book_electrics(books, self.dc, self.bus, f64(y0[b["flux_s_ab"]].reshape(-1, 2)),
                        f64(y0[b["flux_r_ab"]].reshape(-1, 2)), f64(y1[b["flux_s_ab"]].reshape(-1, 2)),
                        f64(y1[b["flux_r_ab"]].reshape(-1, 2)), f64(command.u0_s_ab), f64(command.omega_u),
                        f64(y0[b["rotor_speed"]]), f64(y1[b["rotor_speed"]]), self.T_s, self.P, self.extremes, t1)
@@ -1047,7 +1048,7 @@ class Simulation:
             f64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
             y, history, h, status, done, t_w, m, omega_e, v_leg = _run_windows(
                 y, k0, n, n_win, T_s, history, h, sim.rtol, sim.atol, sim.min_step, P, self._loop_args, self.dc,
-                self.dc_args, switch_count, energy, held,
+                self.bus, switch_count, energy, held,
                 f64(command.u0_s_ab) if held else np.zeros((n_p, 2)), f64(command.omega_u) if held else np.zeros(n_p),
                 f64(command.omega_e) if held else np.zeros(n_p), f64(command.n_switched) if held else np.zeros(n_p),
                 self.monitors, self.extremes, self.trip_args, self.trip_record, self.profile)

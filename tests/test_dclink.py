@@ -34,7 +34,7 @@ def test_the_chopper_discharges_the_bus_as_an_rc_circuit():
     RK4 in e over 200 samples (8 ms ≈ R_b C) within 1e-9, and the resistor takes the
     stored energy lost, to round-off."""
     p = _params(supply_voltage=200.0, chopper_off_voltage=100.0)  # diodes and chopper stay as they are
-    args = p.kernel_args()
+    args = p.arrays()
     v, s, e_ch = 649.0, 1.0, 0.0
     for _ in range(200):
         v, s, _, de_ch, de = dclink.dc_link_sample(v, s, 0.0, T_S, args)
@@ -55,7 +55,7 @@ def test_the_front_end_settles_at_its_droop_and_the_books_close_to_round_off():
     n = 18
     mc = cfg.machine
     p = dclink.parameters_from_config(cfg.inverter, n, mc.rated_power, mc.efficiency)
-    args = p.kernel_args()
+    args = p.arrays()
     p_in = n * mc.rated_power / mc.efficiency
     v, s = p.supply_voltage, 0.0
     rng = np.random.default_rng(3)

@@ -26,20 +26,32 @@ its voltage within a sample at the defaults).  SI units.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
 
 from salacia.jit import jitable as _jitable
 
-__all__ = ["DC_LINKS", "DcLinkParameters", "parameters_from_config", "chopper_switch", "dc_link_sample",
-           "SUBSTEPS"]
+__all__ = ["DC_LINKS", "DcLinkParameters", "DcLinkArrays", "IDEAL_BUS", "bus_arrays", "parameters_from_config",
+           "chopper_switch", "dc_link_sample", "SUBSTEPS"]
 
 DC_LINKS = ("ideal", "chopper")
 
 #: RK4 sub-steps of the bus per controller sample (R_0 C ≈ 0.3 ms against T_s = 40 µs at
 #: the defaults: the local error is below 1e-9 of the stored energy)
 SUBSTEPS = 2
+
+DcLinkArrays = namedtuple("DcLinkArrays", ["ideal", "capacitance", "supply_voltage", "supply_resistance",
+                                           "chopper_on_voltage", "chopper_off_voltage", "chopper_resistance"])
+DcLinkArrays.__doc__ = """The compiled arguments of `dc_link_sample` and the energy books (SI units; a numba
+namedtuple, read by name): ``ideal`` True for the stiff bus of ``dcLink = ideal`` (`IDEAL_BUS`; the
+other fields are then unused), else the `DcLinkParameters` of the chopper bus
+(`DcLinkParameters.arrays`)."""
+
+#: the stiff bus of ``[inverter] dcLink = ideal``: its voltage stays, the supply takes what the
+#: machines regenerate
+IDEAL_BUS = DcLinkArrays(True, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -60,10 +72,16 @@ class DcLinkParameters:
     chopper_off_voltage: float
     chopper_resistance: float
 
-    def kernel_args(self) -> np.ndarray:
-        """(6,) float array (C, V_0, R_0, v_on, v_off, R_b) for `dc_link_sample`."""
-        return np.array([self.capacitance, self.supply_voltage, self.supply_resistance, self.chopper_on_voltage,
-                         self.chopper_off_voltage, self.chopper_resistance], dtype=float)
+    def arrays(self) -> DcLinkArrays:
+        """The bus's `DcLinkArrays` for `dc_link_sample`."""
+        return DcLinkArrays(False, float(self.capacitance), float(self.supply_voltage),
+                            float(self.supply_resistance), float(self.chopper_on_voltage),
+                            float(self.chopper_off_voltage), float(self.chopper_resistance))
+
+
+def bus_arrays(parameters: DcLinkParameters | None) -> DcLinkArrays:
+    """The compiled bus of a run: ``parameters.arrays()``, or `IDEAL_BUS` for None (``ideal``)."""
+    return IDEAL_BUS if parameters is None else parameters.arrays()
 
 
 def parameters_from_config(inverter_cfg, n_machines: int, rated_power: float, efficiency: float) -> DcLinkParameters:
@@ -103,12 +121,12 @@ def _bus_powers(e, s, C, V0, R0, R_b):
 
 
 @_jitable
-def dc_link_sample(v_dc, chopper_on, p_inverter, dt, args):
+def dc_link_sample(v_dc, chopper_on, p_inverter, dt, bus):
     """Advance the bus over one controller sample of ``dt`` [s] (module docstring).
 
     ``v_dc`` [V] and ``chopper_on`` (0/1) at the sample's start; ``p_inverter`` [W] the
-    inverters' mean power over the sample (positive: drawn from the bus); ``args``
-    `DcLinkParameters.kernel_args`.  Classical RK4 in e = ½ C v² with `SUBSTEPS` steps, the
+    inverters' mean power over the sample (positive: drawn from the bus); ``bus`` the
+    chopper bus's `DcLinkArrays`.  Classical RK4 in e = ½ C v² with `SUBSTEPS` steps, the
     supplied and chopped energies integrated with the same stages, so that
     ``de = e_supply − e_chopper − p_inverter dt`` holds to round-off.
 
@@ -116,7 +134,8 @@ def dc_link_sample(v_dc, chopper_on, p_inverter, dt, args):
     switch used over the sample, the energy from the supply and into the brake resistor,
     and the change of the stored energy [J].
     """
-    C, V0, R0, v_on, v_off, R_b = args[0], args[1], args[2], args[3], args[4], args[5]
+    C, V0, R0, R_b = bus.capacitance, bus.supply_voltage, bus.supply_resistance, bus.chopper_resistance
+    v_on, v_off = bus.chopper_on_voltage, bus.chopper_off_voltage
     s = chopper_switch(v_dc, chopper_on, v_on, v_off)
     e0 = 0.5 * C * v_dc * v_dc
     e = e0

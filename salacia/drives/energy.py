@@ -51,22 +51,22 @@ def new_books() -> np.ndarray:
 
 
 @_jitable
-def book_sample(books, dc, dc_args, lambda_s0_ab, lambda_r0_ab, lambda_s1_ab, lambda_r1_ab, u0_s_ab, omega_u,
+def book_sample(books, dc, bus, lambda_s0_ab, lambda_r0_ab, lambda_s1_ab, lambda_r1_ab, u0_s_ab, omega_u,
                 omega_m0, omega_m1, dt, R_s, R_r, L_s, L_r, L_m, pole_pairs):
     """Book one controller sample of every machine and advance the shared bus.
 
     ``dc`` (2,) the bus state, voltage [V] and chopper switch (0/1), updated in place;
-    ``dc_args`` `dclink.DcLinkParameters.kernel_args`, or an empty array for the ideal
-    link (its voltage stays).  The machine arguments as `machine.sample_energies`.
+    ``bus`` the `dclink.DcLinkArrays` (`dclink.IDEAL_BUS`: the ideal link, its voltage
+    stays).  The machine arguments as `machine.sample_energies`.
     """
     e_t, e_cu, e_ag, dW = machine.sample_energies(lambda_s0_ab, lambda_r0_ab, lambda_s1_ab, lambda_r1_ab, u0_s_ab,
                                                   omega_u, omega_m0, omega_m1, dt, R_s, R_r, L_s, L_r, L_m,
                                                   pole_pairs)
-    book_energies(books, dc, dc_args, e_t, e_cu, e_ag, dW, dt)
+    book_energies(books, dc, bus, e_t, e_cu, e_ag, dW, dt)
 
 
 @_jitable
-def book_energies(books, dc, dc_args, e_t, e_cu, e_ag, dW, dt):
+def book_energies(books, dc, bus, e_t, e_cu, e_ag, dW, dt):
     """Add one sample's energies of every machine (n,) [J] (`machine.sample_energies`:
     terminal, copper, air gap, magnetic change) to the ``books`` and advance the shared bus
     ``dc`` over the sample ``dt`` [s] with their net terminal energy (as `book_sample`)."""
@@ -81,10 +81,10 @@ def book_energies(books, dc, dc_args, e_t, e_cu, e_ag, dW, dt):
         books[BOOK_AIRGAP] += e_ag[k]
         books[BOOK_MAGNETIC] += dW[k]
     books[BOOK_TERMINAL] += e_net
-    if dc_args.shape[0] == 0:
+    if bus.ideal:
         books[BOOK_SUPPLY] += e_net
         return
-    v1, s, e_sup, e_ch, de = dclink.dc_link_sample(dc[0], dc[1], e_net / dt, dt, dc_args)
+    v1, s, e_sup, e_ch, de = dclink.dc_link_sample(dc[0], dc[1], e_net / dt, dt, bus)
     dc[0] = v1
     dc[1] = s
     books[BOOK_SUPPLY] += e_sup
