@@ -217,11 +217,12 @@ class LegBasis:
         return self.omega2.size
 
 
-def _observed_dofs(geometry) -> np.ndarray:
-    chord = np.sort(geometry.chord_nodes.ravel())
-    dofs = [6 * chord + k for k in range(3)]
-    dofs.append(6 * geometry.spudcan_node + np.arange(6))
-    return np.unique(np.concatenate(dofs))
+def _observed_dofs(geometry, chord_nodes=None) -> np.ndarray:
+    """The DOFs the right-hand side reads, ascending: u, v, w of ``chord_nodes`` (default: every
+    chord node) and the spudcan node's six."""
+    nodes = geometry.chord_nodes.ravel() if chord_nodes is None else chord_nodes
+    dofs = [6 * nodes + k for k in range(3)] + [6 * geometry.spudcan_node + np.arange(6)]
+    return np.unique(np.concatenate(dofs)).astype(np.int64)
 
 
 def leg_basis(leg_model, cutoff_hz: float) -> LegBasis:
@@ -284,7 +285,7 @@ set's first state."""
 
 LegArrays = namedtuple("LegArrays", [
     "x0", "n_x", "p0", "n_p", "n_nodes", "spud6", "obs_dof", "T_obs", "T_obs_t", "omega2", "damp", "g_x",
-    "spud_obs", "z_tip_ref", "spud_arm", "interface", "seabed", "k_gear", "c_gear", "n_gear", "r_pinion", "J_pinion",
+    "spud_obs", "z_tip_ref", "interface", "seabed", "k_gear", "c_gear", "n_gear", "r_pinion", "J_pinion",
     "J_rotor", "eta_gear", "tau_loss", "hydro_on", "hydro", "yield_on", "yield_surface"])
 LegArrays.__doc__ = """One leg instance for the compiled right-hand side.
 
@@ -293,9 +294,9 @@ LegArrays.__doc__ = """One leg instance for the compiled right-hand side.
 ``n_nodes``, ``spud6`` (first DOF of the spudcan node); ``obs_dof``, ``T_obs``, ``T_obs_t``
 the observed DOFs and their basis rows; ``omega2`` ω² [1/s²], ``damp`` modal damping [1/s],
 ``g_x`` static load in leg coordinates; ``spud_obs`` (6,) the spudcan DOFs' positions in
-``obs_dof``; ``z_tip_ref`` spudcan tip height at q = 0 [m]; ``spud_arm`` the node's height
-above the tip, where the soil reaction acts (`seabed.SeabedParams.arm`) [m]; ``interface`` `jacking.InterfaceArrays`,
-``seabed`` the seabed law's `seabed.SeabedArrays`; drivetrain
+``obs_dof``; ``z_tip_ref`` spudcan tip height at q = 0 [m]; ``interface`` `jacking.InterfaceArrays`,
+``seabed`` the seabed law's `seabed.SeabedArrays` (its ``arm``: the node's height above the tip,
+where the soil reaction acts [m]); drivetrain
 (docs/theory/jack-house.md, `jacking.JackingParameters`' names): ``k_gear`` [N m/rad], ``c_gear``
 [N m s/rad], ``n_gear`` [-], ``r_pinion`` [m], ``J_pinion``, ``J_rotor`` [kg m²];
 losses: ``eta_gear`` the gearbox efficiency (`jacking.gear_friction_torque`), ``tau_loss``
@@ -411,9 +412,7 @@ def contact_rows(leg_model, basis: LegBasis, theta_p) -> tuple[dict, tuple[float
     h_el = float(np.max(np.diff(z, axis=1)))
     s_lo, s_hi = contact_range(leg_model, theta_p)
     lo, hi = s_lo - 2.0 * h_el, s_hi + 2.0 * h_el
-    nodes = np.sort(g.chord_nodes[(z >= lo) & (z <= hi)])
-    dofs = np.concatenate([6 * nodes + j for j in range(3)] + [6 * g.spudcan_node + np.arange(6)])
-    dofs = np.unique(dofs).astype(np.int64)
+    dofs = _observed_dofs(g, g.chord_nodes[(z >= lo) & (z <= hi)])
     T_obs = np.ascontiguousarray(basis.T[dofs])
     rows = dict(obs_dof=dofs, T_obs=T_obs, T_obs_t=np.ascontiguousarray(T_obs.T),
                 spud_obs=spudcan_positions(dofs, g.spudcan_node))
@@ -484,7 +483,7 @@ def _leg_arrays(leg_model, basis: LegBasis, layout: StateLayout, k: int, a0: flo
         damp=modal_damping(a0, a1, basis.omega2, zeta_max, share),
         g_x=np.ascontiguousarray(basis.T.T @ leg_model.f_leg_static),
         spud_obs=spudcan_positions(basis.obs_dof, g.spudcan_node),
-        z_tip_ref=float(leg_model.seabed_params.z_tip_reference), spud_arm=float(leg_model.seabed_params.arm),
+        z_tip_ref=float(leg_model.seabed_params.z_tip_reference),
         interface=leg_model.interface_arrays, seabed=leg_model.seabed_params.arrays(),
         k_gear=float(jp.k_gear), c_gear=float(jp.c_gear), n_gear=float(jp.n_gear),
         r_pinion=float(jp.r_pinion), J_pinion=float(jp.J_pinion), J_rotor=float(jp.J_rotor),
@@ -581,7 +580,7 @@ def spudcan_reaction(q, v, history, lg):
     if not lg.yield_on:
         return _seabed_nb(lg.z_tip_ref + q[s + 2], v[s + 2], q[s], q[s + 1], v[s], v[s + 1],
                           q[s + 3], q[s + 4], v[s + 3], v[s + 4], history, lg.seabed)
-    arm = lg.spud_arm
+    arm = lg.seabed.arm
     w = -(lg.z_tip_ref + q[s + 2])
     V, Hx, Hy, Mx, My = _yield_nb(w, q[s] - arm * q[s + 4], q[s + 1] + arm * q[s + 3], q[s + 3], q[s + 4],
                                   -v[s + 2], history, lg.yield_surface)
@@ -819,7 +818,7 @@ def updated_histories(y, history, P):
         # the spudcan node's (u, v, w, θx, θy): its five rows of the basis only
         u, v, w, th_x, th_y = [lg.T_obs[lg.spud_obs[i]] @ x for i in range(5)]
         if lg.yield_on:
-            arm = lg.spud_arm
+            arm = lg.seabed.arm
             out[k] = _yield_history_nb(-(lg.z_tip_ref + w), u - arm * th_y, v + arm * th_x, th_x, th_y, history[k],
                                        lg.yield_surface)
         else:

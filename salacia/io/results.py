@@ -48,7 +48,7 @@ log = logging.getLogger(__name__)
 
 __all__ = ["Series", "RUN_SERIES", "LEG_HYDRO_SERIES", "run_series", "ResultsWriter", "OutputWriteError", "RunFolderError", "new_run_dir",
            "check_run_dir", "write_json_atomic", "reserve_space", "release_space", "CF_CONVENTIONS",
-           "TIME_UNITS", "open_results", "ResultsDamagedError", "hull_displacement"]
+           "TIME_UNITS", "open_results", "ResultsDamagedError", "hull_displacement", "RUNNING_STOP_REASON"]
 
 #: the CF conventions version results.nc follows
 CF_CONVENTIONS = "CF-1.10"
@@ -80,9 +80,13 @@ DIM_LONG_NAMES = {
     "radiation_pair": "coupled pair of hull DOFs of the Cummins radiation fit",
     "radiation_quantity": "quantity a fit R² measures (kernel K(t), damping B(w))",
 }
-#: characters of the header kept for ``stop_reason`` (the placeholder "running" is padded
-#: to it), so that writing the final reason at `ResultsWriter.close` never moves the data
+#: characters of the header kept for ``stop_reason``, so that writing the final reason at
+#: `ResultsWriter.close` (or over it after a failed write, `ResultsWriter._patch_header`)
+#: never moves the data
 STATUS_RESERVE = 4096
+#: ``stop_reason`` while the run is going: "running", padded to `STATUS_RESERVE`; a results.nc
+#: whose run was killed keeps it
+RUNNING_STOP_REASON = "running".ljust(STATUS_RESERVE)
 
 
 class OutputWriteError(OSError):
@@ -384,7 +388,7 @@ class ResultsWriter:
                         "rack-and-pinion jacking, induction machines, inverters and control, seabed "
                         f"(integrator {attrs.get('integrator', 'n/a')})",
               "references": "docs/architecture.md (variables and units)"}
-        init = xr.Dataset(attrs={**cf, **attrs, "complete": 0, "stop_reason": "running".ljust(STATUS_RESERVE)})
+        init = xr.Dataset(attrs={**cf, **attrs, "complete": 0, "stop_reason": RUNNING_STOP_REASON})
         for dim, values in coords.items():
             init.coords[dim] = (dim, np.asarray(values), {"long_name": DIM_LONG_NAMES.get(dim, f"{dim} index")})
         init.coords["time"] = ("time", np.zeros(0), dict(TIME_ATTRS))
@@ -472,8 +476,7 @@ class ResultsWriter:
                     return
                 f.seek(4)
                 f.write(int(self.n_synced).to_bytes(4, "big"))
-                placeholder = b"running".ljust(STATUS_RESERVE)
-                at = head.find(placeholder)
+                at = head.find(RUNNING_STOP_REASON.encode("ascii"))
                 if at >= 0:
                     f.seek(at)
                     f.write(reason.encode("utf-8", "replace")[:STATUS_RESERVE].ljust(STATUS_RESERVE))

@@ -215,7 +215,7 @@ def load_run(run_id: str, output_dir: str | Path = "output") -> Run:
     attrs_complete = bool(int(ds.attrs.get("complete", 0)))
     complete = bool(summary.get("complete", attrs_complete)) if summary else attrs_complete
     reason = summary.get("stop_reason") or str(ds.attrs.get("stop_reason", "")).strip() or "unknown"
-    if not complete and reason == "running":
+    if not complete and reason == results.RUNNING_STOP_REASON.strip():
         t_last = float(ds["time"].values[-1]) if ds.sizes.get("time", 0) else float("nan")
         reason = f"stopped without closing its results (last time written {t_last:.3g} s)"
     parser = configparser.ConfigParser(inline_comment_prefixes=(";", "#"), interpolation=None)
